@@ -29,9 +29,9 @@ struct ContactParams {
 
 /// A plane wall (or the distributor plate): the particles stay on the side `normal` points to.
 struct Wall {
-  std::string name;     ///< "x_low", "distributor", ...
-  Vec3 point{};         ///< [m] a point on the plane
-  Vec3 normal{};        ///< unit normal pointing into the domain
+  std::string name;                   ///< "x_low", "distributor", ...
+  Vec3 point{};                       ///< [m] a point on the plane
+  Vec3 normal{};                      ///< unit normal pointing into the domain
   std::vector<ContactParams> params;  ///< per species
 };
 
@@ -41,14 +41,14 @@ struct DemConfig {
   /// Pair parameters, symmetric, index i * species.size() + j.
   std::vector<ContactParams> pair;
   std::vector<Wall> walls;
-  Vec3 gravity{0.0, -9.81, 0.0};  ///< [m/s2]
-  Vec3 domain_min{};              ///< [m] box of the cell grid (particles outside are an error)
-  Vec3 domain_max{};              ///< [m]
-  double dt = 0.0;                ///< [s] time step; 0: contact_time_ratio * smallest contact time
-  double contact_time_ratio = 1.0 / 20.0;  ///< dt / t_contact when dt = 0; refused when dt > limit
-  double skin = 0.0;  ///< [m] neighbour-list skin; 0: 0.1 * smallest diameter
-  int sort_interval = 100;          ///< steps between spatial sorts (0: never)
-  double max_overlap_fraction = 0.1;  ///< overlap / min(d_a, d_b) above this throws NumericalError
+  Vec3 gravity{0.0, -9.81, 0.0};            ///< [m/s2]
+  Vec3 domain_min{};                        ///< [m] box of the cell grid (particles outside are an error)
+  Vec3 domain_max{};                        ///< [m]
+  double dt = 0.0;                          ///< [s] time step; 0: contact_time_ratio * smallest contact time
+  double contact_time_ratio = 1.0 / 20.0;   ///< dt / t_contact when dt = 0; refused when dt > limit
+  double skin = 0.0;                        ///< [m] neighbour-list skin; 0: 0.1 * smallest diameter
+  int sort_interval = 100;                  ///< steps between spatial sorts (0: never)
+  double max_overlap_fraction = 0.1;        ///< overlap / min(d_a, d_b) above this throws NumericalError
   double initial_overlap_tolerance = 1e-6;  ///< overlap / diameter allowed in the initial particles
 };
 
@@ -56,7 +56,8 @@ struct DemConfig {
 struct DemStats {
   std::uint64_t steps = 0;
   std::uint64_t list_rebuilds = 0;
-  std::uint64_t contacts = 0;        ///< contacts (particle pairs in overlap) in the last step
+  std::uint64_t contacts = 0;         ///< contacts (particle pairs in overlap) in the last step
+  std::uint64_t wall_contacts = 0;    ///< particle-wall contacts in the last step
   double max_overlap_fraction = 0.0;  ///< largest overlap / diameter in the last step
 };
 
@@ -117,7 +118,7 @@ Particles fill_lattice(const Species& sp, int species_index, const Vec3& lo, con
 
 /// Random non-overlapping placement (deterministic for a seed) of counts[i] particles of species[i]
 /// in the box [lo, hi]; throws InputError when the particles do not fit (naming the fraction reached).
-Particles fill_random(const std::vector<Species>& species, const std::vector<std::size_t>& counts, const Vec3& lo,
-                      const Vec3& hi, std::uint64_t seed);
+Particles fill_random(const std::vector<Species>& species, const std::vector<std::size_t>& counts,
+                      const Vec3& lo, const Vec3& hi, std::uint64_t seed);
 
 }  // namespace mlfb::dpm

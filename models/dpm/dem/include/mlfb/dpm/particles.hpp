@@ -27,10 +27,10 @@ struct Species {
 /// and pressure-gradient force, thesis eq. 3.9) that the gas coupling sets once per flow step and the
 /// DEM keeps constant over its sub-steps. `id` is stable under sorting (contact history is keyed by it).
 struct Particles {
-  std::array<std::vector<double>, 3> r;      ///< [m] centre position
-  std::array<std::vector<double>, 3> v;      ///< [m/s] translational velocity
-  std::array<std::vector<double>, 3> omega;  ///< [rad/s] angular velocity
-  std::array<std::vector<double>, 3> f;      ///< [N] force of the current step (contacts + gravity + f_ext)
+  std::array<std::vector<double>, 3> r;       ///< [m] centre position
+  std::array<std::vector<double>, 3> v;       ///< [m/s] translational velocity
+  std::array<std::vector<double>, 3> omega;   ///< [rad/s] angular velocity
+  std::array<std::vector<double>, 3> f;       ///< [N] force of the current step (contacts + gravity + f_ext)
   std::array<std::vector<double>, 3> torque;  ///< [N m] torque of the current step
   std::array<std::vector<double>, 3> f_ext;   ///< [N] external force held over DEM sub-steps (gas)
   std::vector<double> radius;                 ///< [m]
@@ -42,7 +42,8 @@ struct Particles {
 
   std::size_t size() const { return radius.size(); }
   /// Appends one particle at rest (unless `velocity` is given) with the next free id.
-  void add(const Species& sp, int species_index, const Vec3& position, const Vec3& velocity = {}, int tag = 0);
+  void add(const Species& sp, int species_index, const Vec3& position, const Vec3& velocity = {},
+           int tag = 0);
   /// Reorders all arrays: new particle k is old particle order[k] (a permutation of 0..N-1).
   void permute(const std::vector<std::size_t>& order);
   /// Total volume of the particles [m3].
