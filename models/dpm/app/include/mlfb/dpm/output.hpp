@@ -1,0 +1,50 @@
+#pragma once
+/// File outputs of a DPM run besides series and fields: particle snapshots in the PIV tool's schema
+/// (docs/piv.md) and PNG plots of the porosity field and of the particles.
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "mlfb/dpm/observables.hpp"
+#include "mlfb/dpm/particles.hpp"
+
+namespace mlfb::dpm {
+
+/// Writes RUN/snapshots.h5 in the schema "mlfb.dpm.snapshot/1" that `mlfb-piv render` reads:
+///   /snapshots/<step>/{position (N x 3), velocity (N x 3), diameter (N), species (N)} with attributes
+///   time, domain_min, domain_max. The PIV schema has z = up and y = depth (camera at the front wall
+///   y = domain_min[1]); the DPM's (x, y = up, z = depth) is written as (x, z, y), so every vector and
+///   the domain box are in the PIV axes. Also /snapshots/<step>/{tag (N), id (N)} (DPM extras).
+/// The file is written under a temporary name and renamed on close() (or destruction).
+class SnapshotWriter {
+ public:
+  /// `domain_min`/`domain_max`: the bed box in DPM axes.
+  SnapshotWriter(const std::filesystem::path& file, const Vec3& domain_min, const Vec3& domain_max);
+  ~SnapshotWriter();
+  SnapshotWriter(SnapshotWriter&&) noexcept;
+  SnapshotWriter& operator=(SnapshotWriter&&) noexcept;
+  /// One snapshot named by `step` (decimal text).
+  void write(std::uint64_t step, double time, const Particles& p);
+  /// Closes the file (renamed to its final name).
+  void close();
+  /// Snapshots written.
+  std::size_t count() const;
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Colour map (blue -> white -> red diverging over [lo, hi]) of a porosity field on `g`, scaled up by
+/// `scale` pixels per cell, as an 8-bit RGB PNG (top row = top of the bed).
+void write_porosity_png(const std::filesystem::path& file, const std::vector<double>& eps, const PlaneGrid& g,
+                        int scale = 8, double lo = 0.35, double hi = 1.0);
+
+/// The particles projected on the x-y plane as filled discs coloured by species (or tag 1 in red),
+/// `pixels_per_m` resolution, over the box [x0, x0 + width] x [y0, y0 + height], as an RGB PNG.
+void write_particles_png(const std::filesystem::path& file, const Particles& p, double x0, double y0,
+                         double width, double height, double pixels_per_m);
+
+}  // namespace mlfb::dpm

@@ -1,0 +1,36 @@
+#pragma once
+/// The mlfb-dpm program: scene schema (docs/scene-dpm.md), set-up stages, the CFD-DEM (or DEM-only)
+/// time loop, observables and outputs (docs/dpm.md).
+#include <filesystem>
+#include <functional>
+#include <stdexcept>
+
+#include "mlfb/core/app.hpp"
+#include "mlfb/core/scene.hpp"
+#include "mlfb/core/verify.hpp"
+
+namespace mlfb::dpm {
+
+/// The scene schema of mlfb-dpm.
+Schema dpm_schema();
+
+/// Where a simulation writes its files; all optional (a campaign worker runs without files).
+struct SimulationIo {
+  const RunContext* ctx = nullptr;            ///< run directory, log, progress and checkpoints
+  std::function<void(double)> progress = {};  ///< fraction done in [0, 1] (worker)
+  double time_limit_s = 0.0;                  ///< wall-clock limit (0: none); exceeded -> TimeLimitError
+};
+
+/// The wall-clock limit of a worker task was reached.
+class TimeLimitError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Runs the scene's stages and returns the observables (summary.json "observables").
+Json simulate(const Scene& scene, const SimulationIo& io);
+
+/// The program: `mlfb-dpm run SCENE.toml --out DIR`.
+ModelProgram dpm_program();
+
+}  // namespace mlfb::dpm

@@ -1,0 +1,6 @@
+# mlfb-dpm program tests: observables against analytic cases (unit), the program end to end on a tiny
+# scene (run directory, summary keys, bitwise restart, bad-input errors) and the campaign sweep.
+if(NOT TARGET mlfb_dpm)
+  return()
+endif()
+mlfb_add_gtest(test_dpm_observables SOURCES test_dpm_observables.cpp LIBS mlfb_dpm mlfb_piv LABELS unit)
