@@ -7,4 +7,5 @@ mlfb_add_library(mlfb_dem
     src/contact.cpp
     src/dem.cpp
     src/fill.cpp
+    src/verify_dem.cpp
   LIBS mlfb_core OpenMP::OpenMP_CXX)

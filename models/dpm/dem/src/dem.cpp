@@ -7,8 +7,10 @@
 // OpenMP thread counts and across restarts. The tangential spring of a pair is kept in both lists
 // (xi_ba = -xi_ab, both updated by the same antisymmetric arithmetic).
 //
-// Time integration: velocity Verlet (half kick, drift, forces, half kick) as LIGGGHTS fix nve/sphere;
-// the velocity-dependent contact forces use the velocities after the first half kick.
+// Time integration: velocity Verlet (half kick, drift, forces, half kick) as LIGGGHTS fix nve/sphere.
+// The velocity-dependent contact forces (dashpots, tangential spring increment) use the velocity predicted
+// for the end of the step, v* = v(t + dt/2) + dt/2 a(t), instead of the half-step velocity that LIGGGHTS
+// uses: the rebound error then falls as (dt / t_c)^2 instead of dt / t_c (docs/dpm-dem.md, time-step table).
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -123,6 +125,7 @@ struct Dem::Impl {
   std::vector<double> whist;              ///< 3 * nw per particle: tangential spring against each wall [m]
   std::array<std::vector<double>, 3> r0;  ///< positions at the last rebuild
   std::vector<double> inv_mass, inv_inertia;
+  std::array<std::vector<double>, 3> vp, wp;  ///< predicted v, omega at the end of the step (contact damping)
   std::uint64_t last_sort_step = 0;
   bool sorted = false;
   // Cell grid.
@@ -132,7 +135,9 @@ struct Dem::Impl {
   std::vector<std::uint32_t> cell_of;
   std::uint64_t max_id = 0;
 
-  void setup();
+  void setup(bool check_overlaps = true);
+  /// Threads only for systems large enough to pay for the fork/join of a parallel loop.
+  bool parallel() const { return p.size() >= cfg.omp_min_particles; }
   void check_positions() const;
   OldHistory history_from_lists() const;
   void rebuild(const OldHistory& old, bool allow_sort);
@@ -159,7 +164,7 @@ double m_eff_of(double ma, double mb) {
 }
 }  // namespace
 
-void Dem::Impl::setup() {
+void Dem::Impl::setup(bool check_overlaps) {
   auto& c = cfg;
   ns = static_cast<int>(c.species.size());
   MLFB_CHECK(ns > 0, "dem: at least one species is needed");
@@ -295,8 +300,12 @@ void Dem::Impl::setup() {
     cut *= 1.25;
   }
   whist.assign(3 * static_cast<std::size_t>(nw) * n, 0.0);
+  for (int d = 0; d < 3; ++d) {
+    vp[d] = p.v[d];  // forces of the set-up: with the current velocities
+    wp[d] = p.omega[d];
+  }
   rebuild(OldHistory{}, true);
-  check_initial_overlaps();
+  if (check_overlaps) check_initial_overlaps();
   compute_forces();
   std::fill(hist.begin(), hist.end(), 0.0);  // the initial particles carry no tangential history
   std::fill(whist.begin(), whist.end(), 0.0);
@@ -377,6 +386,13 @@ void Dem::Impl::sort_by_cell() {
   const std::size_t n = p.size();
   std::vector<std::size_t> order(cell_items.begin(), cell_items.end());
   p.permute(order);
+  for (int d = 0; d < 3; ++d) {
+    for (auto* a : {&vp[d], &wp[d]}) {
+      std::vector<double> b(n);
+      for (std::size_t k = 0; k < n; ++k) b[k] = (*a)[order[k]];
+      a->swap(b);
+    }
+  }
   if (nw > 0) {
     const std::size_t w3 = 3 * static_cast<std::size_t>(nw);
     std::vector<double> nh(whist.size());
@@ -424,7 +440,7 @@ void Dem::Impl::build_lists(const OldHistory& old) {
     }
   };
   const auto sn = static_cast<std::ptrdiff_t>(n);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (parallel())
   for (std::ptrdiff_t ii = 0; ii < sn; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
     std::size_t count = 0;
@@ -435,7 +451,7 @@ void Dem::Impl::build_lists(const OldHistory& old) {
   nbr.resize(start[n]);
   hist.assign(3 * start[n], 0.0);
   const bool carry = !old.start.empty();
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (parallel())
   for (std::ptrdiff_t ii = 0; ii < sn; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
     std::uint32_t* list = nbr.data() + start[i];
@@ -470,6 +486,7 @@ void Dem::Impl::build_lists(const OldHistory& old) {
   for (int d = 0; d < 3; ++d) r0[d] = p.r[d];
   inv_mass.resize(n);
   inv_inertia.resize(n);
+
   for (std::size_t i = 0; i < n; ++i) {
     inv_mass[i] = 1.0 / p.mass[i];
     inv_inertia[i] = 1.0 / p.inertia[i];
@@ -526,12 +543,12 @@ void Dem::Impl::forces() {
   const double* x = p.r[0].data();
   const double* y = p.r[1].data();
   const double* z = p.r[2].data();
-  const double* vx = p.v[0].data();
-  const double* vy = p.v[1].data();
-  const double* vz = p.v[2].data();
-  const double* wx = p.omega[0].data();
-  const double* wy = p.omega[1].data();
-  const double* wz = p.omega[2].data();
+  const double* vx = vp[0].data();
+  const double* vy = vp[1].data();
+  const double* vz = vp[2].data();
+  const double* wx = wp[0].data();
+  const double* wy = wp[1].data();
+  const double* wz = wp[2].data();
   const double* rad = p.radius.data();
   const double* mass = p.mass.data();
   const int* spc = p.species.data();
@@ -561,7 +578,7 @@ void Dem::Impl::forces() {
   double maxov = 0.0;
   long long npair = 0, nwall = 0;
   const auto sn = static_cast<std::ptrdiff_t>(n);
-#pragma omp parallel for schedule(static) reduction(max : maxov) reduction(+ : npair, nwall)
+#pragma omp parallel for schedule(static) reduction(max : maxov) reduction(+ : npair, nwall) if (parallel())
   for (std::ptrdiff_t ii = 0; ii < sn; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
     const double xi = x[i], yi = y[i], zi = z[i];
@@ -679,14 +696,16 @@ bool Dem::Impl::kick_drift() {
   const double lim2 = 0.25 * skin * skin;
   int rebuild_needed = 0;
   const auto sn = static_cast<std::ptrdiff_t>(n);
-#pragma omp parallel for schedule(static) reduction(| : rebuild_needed)
+#pragma omp parallel for schedule(static) reduction(| : rebuild_needed) if (parallel())
   for (std::ptrdiff_t ii = 0; ii < sn; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
     const double im = inv_mass[i];
     double d2 = 0.0;
     for (int d = 0; d < 3; ++d) {
       double& v = p.v[d][i];
-      v += half * p.f[d][i] * im;
+      const double a = half * p.f[d][i] * im;
+      v += a;
+      vp[d][i] = v + a;
       double& r = p.r[d][i];
       r += h * v;
       const double dd = r - r0[d][i];
@@ -694,7 +713,12 @@ bool Dem::Impl::kick_drift() {
     }
     if constexpr (Fric) {
       const double ii_ = inv_inertia[i];
-      for (int d = 0; d < 3; ++d) p.omega[d][i] += half * p.torque[d][i] * ii_;
+      for (int d = 0; d < 3; ++d) {
+        double& w = p.omega[d][i];
+        const double a = half * p.torque[d][i] * ii_;
+        w += a;
+        wp[d][i] = w + a;
+      }
     }
     if (!(d2 <= lim2)) rebuild_needed = 1;
   }
@@ -707,7 +731,7 @@ bool Dem::Impl::kick() {
   const double half = 0.5 * dt;
   int bad = 0;
   const auto sn = static_cast<std::ptrdiff_t>(n);
-#pragma omp parallel for schedule(static) reduction(| : bad)
+#pragma omp parallel for schedule(static) reduction(| : bad) if (parallel())
   for (std::ptrdiff_t ii = 0; ii < sn; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
     const double im = inv_mass[i];
@@ -902,7 +926,7 @@ void Dem::set_state(const DemState& s) {
   fresh.cfg = m.cfg;
   fresh.p = s.particles;
   fresh.general = m.general;
-  fresh.setup();  // validates, builds lists (forces overwritten below)
+  fresh.setup(false);  // validates, builds lists (a state in contact overlaps; forces restored below)
   fresh.p.f = s.particles.f;
   fresh.p.torque = s.particles.torque;
   fresh.p.f_ext = s.particles.f_ext;
@@ -922,6 +946,8 @@ void Dem::set_state(const DemState& s) {
   fresh.p.species = s.particles.species;
   fresh.p.tag = s.particles.tag;
   fresh.p.id = s.particles.id;
+  fresh.vp = s.particles.v;
+  fresh.wp = s.particles.omega;
   std::vector<std::size_t> order(s.history_keys.size());
   std::iota(order.begin(), order.end(), 0);
   std::sort(order.begin(), order.end(),

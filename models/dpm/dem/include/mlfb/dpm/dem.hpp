@@ -50,6 +50,7 @@ struct DemConfig {
   int sort_interval = 100;                  ///< steps between spatial sorts (0: never)
   double max_overlap_fraction = 0.1;        ///< overlap / min(d_a, d_b) above this throws NumericalError
   double initial_overlap_tolerance = 1e-6;  ///< overlap / diameter allowed in the initial particles
+  std::size_t omp_min_particles = 2048;     ///< fewer particles run on one thread (no fork/join cost)
 };
 
 /// Diagnostics of the DEM so far.
