@@ -1059,6 +1059,47 @@ void FlowSolver::set_pressure(const std::vector<double>& pr) {
   m.compute_mass_fluxes();
 }
 
+void FlowSolver::set_inflow_velocity(int d, const std::vector<double>& vel) {
+  Impl& m = *impl_;
+  MLFB_CHECK(d >= 0 && d < m.dim, "flow: inflow velocity component {} of a {}D grid", d, m.dim);
+  check_size(vel, m.ncell, "inflow velocity");
+  const auto dd = static_cast<std::size_t>(d);
+  for (std::size_t c = 0; c < m.ncell; ++c) {
+    if (m.flags[c] != CellFlag::kInflow) continue;
+    MLFB_CHECK(std::isfinite(vel[c]), "flow: inflow velocity must be finite, got {}", vel[c]);
+    m.bcvel[dd][c] = vel[c];
+  }
+  // the same rules as setup_faces(): a Dirichlet face next to an inflow cell carries its velocity, a
+  // reflected tangential ghost of an inflow cell mirrors about it
+  const auto sd = static_cast<std::size_t>(m.stride[d]);
+  for (std::size_t c = 0; c < m.ncell; ++c) {
+    const auto q = m.coord(static_cast<long>(c));
+    if (m.image(q) != q || q[d] == m.ext[d] - 1) continue;
+    if (m.kind[dd][c] == kDirichlet) {
+      const std::size_t bnd = m.flags[c] == CellFlag::kInterior ? c + sd : c;
+      if (m.flags[bnd] == CellFlag::kInflow) m.u[dd][c] = m.bcvel[dd][bnd];
+    } else if (m.kind[dd][c] == kGhost && m.greflect[dd][c]) {
+      const std::size_t bsel = m.flags[c] == CellFlag::kCorner ? c + sd : c;
+      if (m.flags[bsel] == CellFlag::kInflow) m.gU[dd][c] = m.bcvel[dd][bsel];
+    }
+  }
+  for (std::size_t c = 0; c < m.ncell; ++c) {
+    const auto q = m.coord(static_cast<long>(c));
+    const auto qi = m.image(q);
+    if (qi == q) continue;
+    const auto ci = static_cast<std::size_t>(m.idx(qi));
+    if (m.kind[dd][c] == kDirichlet) m.u[dd][c] = m.u[dd][ci];
+    m.gU[dd][c] = m.gU[dd][ci];
+  }
+  m.fill_faces(d);
+  m.compute_mass_fluxes();
+}
+
+const std::vector<double>& FlowSolver::boundary_velocity(int d) const {
+  MLFB_CHECK(d >= 0 && d < 3, "flow: boundary velocity component {} (0..2)", d);
+  return impl_->bcvel[static_cast<std::size_t>(d)];
+}
+
 FlowState FlowSolver::state() const {
   const Impl& m = *impl_;
   FlowState s;

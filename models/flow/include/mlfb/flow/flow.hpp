@@ -196,6 +196,13 @@ class FlowSolver {
   void set_velocity(int d, const std::vector<double>& u);
   /// Sets the pressure (e.g. an initial field); the ideal-gas density follows.
   void set_pressure(const std::vector<double>& p);
+  /// Changes the prescribed velocity component d of the inflow boundary cells (cell array; values of
+  /// cells that are not kInflow are ignored), e.g. a distributor whose background velocity, jet or
+  /// random fluctuation changes between steps. The boundary face values follow at once. The values
+  /// are not part of state(): a caller that restarts re-applies them.
+  void set_inflow_velocity(int d, const std::vector<double>& vel);
+  /// Prescribed velocity component d of every boundary cell (cell array; 0 where none applies).
+  const std::vector<double>& boundary_velocity(int d) const;
 
   /// Named arrays "u", "v", "w" (3D), "p", "rho", "eps", "p_corr" (last pressure correction, the
   /// CG warm start), "er_old" ((eps rho) of the last time level) and "time" = {t, steps taken}.
