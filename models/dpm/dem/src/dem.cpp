@@ -17,6 +17,7 @@
 #include <numeric>
 
 #include <fmt/format.h>
+#include <omp.h>
 
 #include "mlfb/core/error.hpp"
 #include "mlfb/dpm/contact.hpp"
@@ -821,10 +822,18 @@ void Dem::Impl::throw_nonfinite() const {
 
 void Dem::Impl::step() {
   const bool rot = friction || general;
+  const double t0 = omp_get_wtime();
   const bool need = rot ? kick_drift<true>() : kick_drift<false>();
+  const double t1 = omp_get_wtime();
   if (need) rebuild(friction || general ? history_from_lists() : OldHistory{}, true);
+  const double t2 = omp_get_wtime();
   compute_forces();
+  const double t3 = omp_get_wtime();
   const bool ok = rot ? kick<true>() : kick<false>();
+  const double t4 = omp_get_wtime();
+  stats.time_integrate += (t1 - t0) + (t4 - t3);
+  stats.time_lists += t2 - t1;
+  stats.time_forces += t3 - t2;
   time += dt;
   ++steps;
   stats.steps = steps;
@@ -934,6 +943,7 @@ void Dem::set_state(const DemState& s) {
   fresh.steps = s.steps;
   fresh.stats = DemStats{};
   fresh.stats.steps = s.steps;
+  fresh.stats.list_rebuilds = m.stats.list_rebuilds;
   fresh.last_sort_step = s.steps;
   // The setup may have sorted the particles: restore the stored order exactly and rebuild the lists
   // with the stored tangential springs (keys sorted by (id_a, id_b)).

@@ -60,6 +60,9 @@ struct DemStats {
   std::uint64_t contacts = 0;         ///< contacts (particle pairs in overlap) in the last step
   std::uint64_t wall_contacts = 0;    ///< particle-wall contacts in the last step
   double max_overlap_fraction = 0.0;  ///< largest overlap / diameter in the last step
+  double time_integrate = 0.0;        ///< [s] wall time in the kick/drift loops so far
+  double time_lists = 0.0;            ///< [s] wall time in neighbour-list rebuilds and sorts so far
+  double time_forces = 0.0;           ///< [s] wall time in the contact-force kernels so far
 };
 
 /// State needed for a bitwise restart: particles, contact history, time, step count.
