@@ -23,8 +23,8 @@ TEST(DpmGasVerify, TerminalVelocityWenYu) {
   EXPECT_LT(r["metrics"]["v_terminal_rel_error"].get<double>(), 0.01);
 }
 
-TEST(DpmGasVerify, TerminalVelocityVanDerHoefLargerSphere) {
-  const auto r = run("dpm_terminal_velocity", {{"drag", "van_der_hoef"}, {"d", "3e-4"}});
+TEST(DpmGasVerify, TerminalVelocityVanDerHoefLighterSphere) {
+  const auto r = run("dpm_terminal_velocity", {{"drag", "van_der_hoef"}, {"density", "1000"}});
   EXPECT_TRUE(r["passed"].get<bool>());
 }
 

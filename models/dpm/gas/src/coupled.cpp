@@ -46,6 +46,9 @@ double seconds_since(Clock::time_point t0) {
 }
 
 constexpr double kPi = std::numbers::pi;
+/// Fewer particles than this are handled by one thread: a parallel region costs microseconds (far
+/// more on an oversubscribed machine) and a handful of particles costs less.
+constexpr long kParallelMin = 2048;
 
 }  // namespace
 
@@ -244,7 +247,7 @@ void CfdDem::Impl::map_particles() {
   check_inside(false);
   const PorosityMapping m = mapping;
   const CellGrid g = grid;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (N > kParallelMin)
   for (long k = 0; k < N; ++k) {
     const auto kk = static_cast<std::size_t>(k);
     wts[kk] = cell_weights(g, m, P.r[0][kk], P.r[1][kk], P.radius[kk]);
@@ -272,7 +275,7 @@ void CfdDem::Impl::map_particles() {
   // drag coefficient per particle: V_p beta/(1 - eps) = 3 pi mu d eps F(phi, Re) (eqs. 3.10-3.13)
   const double mu = spec.mu_g;
   double max_re = 0.0;
-#pragma omp parallel for schedule(static) reduction(max : max_re)
+#pragma omp parallel for schedule(static) reduction(max : max_re) if (N > kParallelMin)
   for (long k = 0; k < N; ++k) {
     const auto kk = static_cast<std::size_t>(k);
     const CellWeights& cw = wts[kk];
@@ -366,7 +369,7 @@ void CfdDem::Impl::set_forces() {
   const long N = static_cast<long>(P.size());
   for (int d = 0; d < 3; ++d) P.f_ext[static_cast<std::size_t>(d)].resize(P.size());
   const bool pgf = spec.pressure_gradient_force;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (N > kParallelMin)
   for (long k = 0; k < N; ++k) {
     const auto kk = static_cast<std::size_t>(k);
     const CellWeights& cw = wts[kk];

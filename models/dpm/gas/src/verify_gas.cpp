@@ -86,11 +86,12 @@ VerifyResult run_terminal_velocity(const VerifyParams& prm) {
   const double re_t = rho_g * d * v_t / gas.mu_g;
   // relaxation time at the terminal state: m / (3 pi mu d F) (the slip relaxes as exp(-t / tau) near it)
   const double tau = rho_p * kPi * d * d * d / 6.0 / (3.0 * kPi * gas.mu_g * d * law(0.0, re_t));
-  if (t_end == 0.0) t_end = 15.0 * tau;
-  // box: 4 cells wide and deep (the particle stays on the centreline, 2 cells from every wall: the
-  // wall correction of Faxen/Haberman for d / W = 0.0025 is 0.5%... of the *resolved* flow; here the
-  // gas is not resolved around the particle and the walls only bound the volume-averaged gas, whose
-  // velocity the particle barely disturbs), tall enough for the fall plus 10 cells of gas above
+  if (t_end == 0.0) t_end = 10.0 * tau;
+  // box: 4 gas cells wide and deep, the sphere on the centreline. In the unresolved (volume-averaged)
+  // CFD-DEM the walls act on the sphere only through the cell-averaged gas velocity, which the sphere's
+  // own drag raises by F_d / (v_t rho_g dx dz) ~ 1e-5 m/s (reported as max_gas_velocity), and the
+  // porosity of its cell is 1 - V_p / V_cell ~ 1 - 1e-7: both far below the 1% tolerance. The box is
+  // tall enough for the fall plus 10 cells of gas above the start.
   const double W = 4.0 * cell;
   const double fall = 1.2 * v_t * t_end;
   const int ny = static_cast<int>(std::ceil((fall + 10.0 * cell) / cell));
@@ -150,7 +151,7 @@ const VerifyRegistrar terminal_reg{
                 {"density", "2526", "particle density [kg/m3]"},
                 {"drag", "ergun_wen_yu", "drag law (closure registry name)"},
                 {"dt_flow", "1e-3", "flow time step [s]"},
-                {"t_end", "0", "simulated time [s]; 0: 15 relaxation times"},
+                {"t_end", "0", "simulated time [s]; 0: 10 relaxation times"},
                 {"cell", "0.01", "gas cell size [m]"},
                 {"tol", "0.01", "accepted relative error of the terminal velocity"}},
                run_terminal_velocity}};
