@@ -78,6 +78,12 @@ std::uint64_t shape_size(const std::vector<std::uint64_t>& shape) {
 
 std::vector<std::uint8_t> encode(const Message& m) {
   std::vector<std::uint8_t> out;
+  encode(m, out);
+  return out;
+}
+
+void encode(const Message& m, std::vector<std::uint8_t>& out) {
+  out.clear();
   std::size_t payload = 0;
   for (const auto& r : m.records) payload += r.values.size() * sizeof(double) + 64 + r.name.size();
   const std::vector<std::uint8_t> header = Json::to_cbor(m.header);
@@ -105,7 +111,6 @@ std::vector<std::uint8_t> encode(const Message& m) {
     w.pod(static_cast<std::uint64_t>(r.values.size()));
     w.bytes(r.values.data(), r.values.size() * sizeof(double));
   }
-  return out;
 }
 
 Message decode(const std::uint8_t* data, std::size_t size) {

@@ -1,12 +1,38 @@
 #include "mlfb/coupler/transport.hpp"
 
+#include <malloc.h>
+
+#include <limits>
 #include <stdexcept>
 
 #include <fmt/format.h>
 
 namespace mlfb::coupler {
 
+namespace {
+
+/// Per-thread send and receive buffers of the transport. They only grow, so a stream of large
+/// messages reuses the same (already mapped) pages instead of allocating fresh ones per message.
+std::vector<std::uint8_t>& send_buffer() {
+  thread_local std::vector<std::uint8_t> buf;
+  return buf;
+}
+std::vector<std::uint8_t>& recv_buffer() {
+  thread_local std::vector<std::uint8_t> buf;
+  return buf;
+}
+
+}  // namespace
+
 Role init_mpi(int* argc, char*** argv) {
+  // Large messages: glibc serves blocks above its mmap threshold (128 KiB to start with) by mmap and
+  // gives them back by munmap, and trims the top of the heap on free. Every large message then lands
+  // in freshly mapped pages, whose first touch is one page fault per 4 KiB; in a virtual machine that
+  // fault costs tens of microseconds (measured: 8 MiB round trip 875 ms with the defaults, 41 ms with
+  // the two settings below; docs/benchmarks.md). Blocks up to 32 MiB (glibc's largest threshold) come
+  // from the heap and freed memory stays mapped for the next message.
+  mallopt(M_MMAP_THRESHOLD, 32 * 1024 * 1024);
+  mallopt(M_TRIM_THRESHOLD, 1024 * 1024 * 1024);
   int initialised = 0;
   MPI_Initialized(&initialised);
   if (!initialised) {
@@ -31,17 +57,20 @@ void send_bytes(const std::vector<std::uint8_t>& bytes, MsgType type, int dest, 
 }
 
 void send(const Message& m, int dest, MPI_Comm comm) {
-  send_bytes(encode(m), m.type, dest, comm);
+  std::vector<std::uint8_t>& buf = send_buffer();
+  encode(m, buf);
+  send_bytes(buf, m.type, dest, comm);
 }
 
 namespace {
 Message receive_probed(const MPI_Status& st, int* from, MPI_Comm comm) {
   int count = 0;
   MPI_Get_count(&st, MPI_BYTE, &count);
-  std::vector<std::uint8_t> buf(static_cast<std::size_t>(count));
+  std::vector<std::uint8_t>& buf = recv_buffer();
+  if (buf.size() < static_cast<std::size_t>(count)) buf.resize(static_cast<std::size_t>(count));
   MPI_Recv(buf.data(), count, MPI_BYTE, st.MPI_SOURCE, st.MPI_TAG, comm, MPI_STATUS_IGNORE);
   if (from) *from = st.MPI_SOURCE;
-  return decode(buf);
+  return decode(buf.data(), static_cast<std::size_t>(count));
 }
 }  // namespace
 

@@ -55,6 +55,8 @@ struct Message {
 /// Serialises a message (protocol kProtocolVersion). Throws std::invalid_argument if a record's
 /// value count does not match its shape.
 std::vector<std::uint8_t> encode(const Message& m);
+/// The same into `out` (cleared first; its capacity is kept, so a reused buffer is not re-allocated).
+void encode(const Message& m, std::vector<std::uint8_t>& out);
 
 /// Parses bytes made by encode(); wrong magic, another protocol or truncated data are a
 /// std::runtime_error saying which.
