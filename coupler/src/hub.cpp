@@ -4,6 +4,7 @@
 #include <exception>
 #include <iostream>
 #include <thread>
+#include <utility>
 
 #include "mlfb/core/error.hpp"
 #include "mlfb/core/hash.hpp"
@@ -139,6 +140,7 @@ void Hub::submit_locked(std::shared_ptr<Job> job) {
   }
   inflight_[job->key] = job;
   queues_[job->request.model].push_back(job);
+  wake_cv_.notify_all();
 }
 
 void Hub::complete_locked(const std::shared_ptr<Job>& job, TaskOutcome outcome) {
@@ -167,12 +169,14 @@ void Hub::dispatch_locked() {
     m.header["seed"] = job->seed;
     m.header["time_limit_s"] = job->request.policy.time_limit_s;
     m.header["attempt"] = job->attempt;
+    // Not flushed on its own: after a crash a dispatch without result is simply dispatched again.
     journal_.append({{"event", "dispatch"},
                      {"key", job->key},
                      {"stage", job->request.stage},
                      {"label", job->request.label},
                      {"attempt", job->attempt},
-                     {"worker", rank}});
+                     {"worker", rank}},
+                    /*durable=*/false);
     send(m, rank);
     ++stats_.dispatched;
     w.busy = true;
@@ -181,52 +185,108 @@ void Hub::dispatch_locked() {
   }
 }
 
-void Hub::handle_result_locked(Worker& w, const Message& m) {
+void Hub::handle_result_locked(Worker& w, Message m) {
   auto job = w.job;
   w.busy = false;
   w.job.reset();
   if (!job || m.header.value("key", std::string()) != job->key) return;  // a late answer of a lost task
   progress_.erase(job->key);
+  // The worker is free for its next task now; the result goes to the writer thread, which makes it
+  // durable before finish_result_locked() hands it to the stage.
+  arrived_.push_back(Arrived{job, std::move(m), w.rank});
+  writer_cv_.notify_one();
+}
+
+void Hub::writer_loop() {
+  std::unique_lock lock(mutex_);
+  while (true) {
+    writer_cv_.wait(lock, [&] { return writer_quit_ || !arrived_.empty(); });
+    if (arrived_.empty()) return;  // asked to quit and nothing left
+    std::deque<Arrived> group;
+    group.swap(arrived_);
+    writing_ = true;
+    lock.unlock();
+    // Group commit: cache entries of the successful results (one fdatasync), then the journal records
+    // of all of them (one fsync). A journaled result is therefore always in the cache.
+    std::vector<std::pair<std::string, Json>> entries;
+    std::vector<Json> records;
+    for (const auto& a : group) {
+      const Job& job = *a.job;
+      const Json& h = a.message.header;
+      const double wall = h.value("wall_s", 0.0);
+      if (h.value("ok", false)) {
+        Json entry;
+        entry["key"] = job.key;
+        entry["model"] = job.request.model;
+        entry["scene"] = job.request.scene;
+        entry["seed"] = job.seed;
+        entry["code_version"] = code_version_;
+        entry["inputs"] = job.request.input_hashes;
+        entry["observables"] = h.contains("observables") ? h["observables"] : Json::object();
+        entry["records"] = records_to_json(a.message.records);
+        entries.emplace_back(job.key, std::move(entry));
+        records.push_back({{"event", "result"},
+                           {"key", job.key},
+                           {"stage", job.request.stage},
+                           {"ok", true},
+                           {"worker", a.worker},
+                           {"wall_s", wall}});
+      } else {
+        records.push_back({{"event", "result"},
+                           {"key", job.key},
+                           {"stage", job.request.stage},
+                           {"label", job.request.label},
+                           {"ok", false},
+                           {"kind", h.value("kind", std::string("exception"))},
+                           {"reason", h.value("reason", std::string("unknown"))},
+                           {"attempt", job.attempt},
+                           {"worker", a.worker},
+                           {"wall_s", wall}});
+      }
+    }
+    std::string error;
+    try {
+      cache_.put_batch(entries);
+      journal_.append_batch(std::move(records));
+    } catch (const std::exception& e) {
+      error = e.what();
+    }
+    lock.lock();
+    writing_ = false;
+    for (const auto& a : group) {
+      if (error.empty()) {
+        finish_result_locked(a.job, a.message);
+      } else {
+        if (!stopped_) {
+          stopped_ = true;
+          stop_reason_ = "cannot record results: " + error;
+        }
+        TaskOutcome o;
+        o.key = a.job->key;
+        o.kind = "stopped";
+        o.reason = stop_reason_;
+        o.attempts = a.job->attempt + 1;
+        complete_locked(a.job, std::move(o));
+      }
+    }
+    wake_cv_.notify_all();
+  }
+}
+
+void Hub::finish_result_locked(const std::shared_ptr<Job>& job, const Message& m) {
   TaskOutcome o;
   o.key = job->key;
   o.attempts = job->attempt + 1;
-  const double wall = m.header.value("wall_s", 0.0);
   if (m.header.value("ok", false)) {
     o.ok = true;
-    o.observables = m.header["observables"];
+    o.observables = m.header.contains("observables") ? m.header["observables"] : Json::object();
     o.records = m.records;
-    Json entry;
-    entry["key"] = job->key;
-    entry["model"] = job->request.model;
-    entry["scene"] = job->request.scene;
-    entry["seed"] = job->seed;
-    entry["code_version"] = code_version_;
-    entry["inputs"] = job->request.input_hashes;
-    entry["observables"] = o.observables;
-    entry["records"] = records_to_json(o.records);
-    cache_.put(job->key, entry);  // before the journal record: a journaled result is always in the cache
-    journal_.append({{"event", "result"},
-                     {"key", job->key},
-                     {"stage", job->request.stage},
-                     {"ok", true},
-                     {"worker", w.rank},
-                     {"wall_s", wall}});
     ++stats_.finished_ok;
     complete_locked(job, std::move(o));
     return;
   }
   o.kind = m.header.value("kind", std::string("exception"));
   o.reason = m.header.value("reason", std::string("unknown"));
-  journal_.append({{"event", "result"},
-                   {"key", job->key},
-                   {"stage", job->request.stage},
-                   {"label", job->request.label},
-                   {"ok", false},
-                   {"kind", o.kind},
-                   {"reason", o.reason},
-                   {"attempt", job->attempt},
-                   {"worker", w.rank},
-                   {"wall_s", wall}});
   ++stats_.failed;
   const auto& pol = job->request.policy;
   if (pol.action == FailurePolicy::Action::kRetry && job->attempt < pol.retries) {
@@ -282,7 +342,7 @@ void Hub::check_limits_locked(double now) {
       m.header["kind"] = "time_limit";
       m.header["reason"] = fmt::format("no answer within {} s (limit {} s); worker rank {} given up",
                                        2.0 * limit + 10.0, limit, rank);
-      handle_result_locked(w, m);
+      handle_result_locked(w, std::move(m));
     }
   }
 }
@@ -339,6 +399,7 @@ void Hub::serve(const Role& role, const std::function<void(Hub&)>& body) {
 
   std::exception_ptr error;
   std::atomic<bool> finished{false};
+  std::thread writer([this] { writer_loop(); });
   std::thread driver([&] {
     try {
       body(*this);
@@ -348,9 +409,17 @@ void Hub::serve(const Role& role, const std::function<void(Hub&)>& body) {
     finished = true;
     std::lock_guard lock(mutex_);
     done_cv_.notify_all();
+    wake_cv_.notify_all();
   });
 
+  // The MPI thread polls for messages; when nothing happens it waits on wake_cv_ (new tasks, durable
+  // results) with a growing timeout instead of spinning, so that on a full machine the workers' models
+  // get the cores (docs/coupler.md, "Per-task overhead").
+  using std::chrono::microseconds;
+  constexpr int kSpinPasses = 50;
+  constexpr microseconds kMinWait{20}, kMaxWait{1000};
   int idle_passes = 0;
+  microseconds wait = kMinWait;
   while (true) {
     bool activity = false;
     Message m;
@@ -361,28 +430,37 @@ void Hub::serve(const Role& role, const std::function<void(Hub&)>& body) {
       auto it = workers_.find(from);
       if (it == workers_.end()) continue;
       if (m.type == MsgType::kResult)
-        handle_result_locked(it->second, m);
+        handle_result_locked(it->second, std::move(m));
       else if (m.type == MsgType::kProgress)
         progress_[m.header.value("key", std::string())] = m.header.value("fraction", 0.0);
     }
-    {
-      std::lock_guard lock(mutex_);
-      const double t = now_s();
-      dispatch_locked();
-      check_limits_locked(t);
-      write_status_locked(t);
-      bool any_busy = false;
-      for (const auto& [r, w] : workers_) any_busy = any_busy || (w.busy && !w.lost);
-      if (finished && !any_busy) break;
-    }
+    std::unique_lock lock(mutex_);
+    const double t = now_s();
+    const long before = stats_.dispatched;
+    dispatch_locked();
+    activity = activity || stats_.dispatched != before;
+    check_limits_locked(t);
+    write_status_locked(t);
+    bool any_busy = false;
+    for (const auto& [r, w] : workers_) any_busy = any_busy || (w.busy && !w.lost);
+    if (finished && !any_busy && arrived_.empty() && !writing_) break;
     if (activity) {
       idle_passes = 0;
-    } else if (++idle_passes > 1000) {
-      std::this_thread::sleep_for(std::chrono::microseconds(200));
+      wait = kMinWait;
+    } else if (++idle_passes > kSpinPasses) {
+      wake_cv_.wait_for(lock, wait);
+      wait = std::min(2 * wait, kMaxWait);
     } else {
+      lock.unlock();
       std::this_thread::yield();
     }
   }
+  {
+    std::lock_guard lock(mutex_);
+    writer_quit_ = true;
+    writer_cv_.notify_all();
+  }
+  writer.join();
   driver.join();
 
   bool lost = false;

@@ -2,9 +2,11 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstring>
 #include <iostream>
+#include <thread>
 
 #include "mlfb/core/error.hpp"
 #include "mlfb/coupler/transport.hpp"
@@ -33,6 +35,26 @@ std::string error_kind(const WorkerModel& model, const std::exception& e) {
   if (dynamic_cast<const InputError*>(&e)) return "input";
   if (dynamic_cast<const NumericalError*>(&e)) return "numerical";
   return "exception";
+}
+
+/// Waits for the hub's next message. MPI_Probe would busy-wait inside Open MPI for the whole time the
+/// worker is idle, taking a core from the models of the other workers on a full machine. This polls
+/// for 2 ms (the next task, or the next part of a large transfer, follows within that time; a
+/// rendezvous transfer only progresses while the worker is inside MPI), then sleeps between polls with
+/// a pause growing from 20 us to 1 ms.
+void wait_for_message(MPI_Status& st) {
+  using clock = std::chrono::steady_clock;
+  using std::chrono::microseconds;
+  const auto spin_until = clock::now() + std::chrono::milliseconds(2);
+  microseconds pause{20};
+  while (true) {
+    int flag = 0;
+    MPI_Iprobe(0, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &st);
+    if (flag) return;
+    if (clock::now() < spin_until) continue;
+    std::this_thread::sleep_for(pause);
+    pause = std::min(2 * pause, microseconds{1000});
+  }
 }
 
 }  // namespace
@@ -64,7 +86,7 @@ int worker_main(const WorkerModel& model, int argc, char** argv) {
 
   while (true) {
     MPI_Status st;
-    MPI_Probe(0, MPI_ANY_TAG, MPI_COMM_WORLD, &st);
+    wait_for_message(st);
     if (st.MPI_TAG == static_cast<int>(MsgType::kRawEcho)) {
       int count = 0;
       MPI_Get_count(&st, MPI_BYTE, &count);

@@ -127,6 +127,40 @@ TEST(ResultCache, AtomicPutAndGet) {
   fs::remove_all(d);
 }
 
+TEST(ResultCache, GroupCommitSurvivesReopenAndATornEntry) {
+  const fs::path d = temp_dir("cache_pack");
+  const std::string k1(64, '1'), k2(64, '2'), k3(64, '3');
+  const std::vector<double> curve{1.0, 0.5, 0.25};
+  {
+    ResultCache cache(d);
+    cache.put_batch({{k1, {{"key", k1}, {"v", curve}}}, {k2, {{"key", k2}, {"v", 2}}}});
+    EXPECT_EQ(cache.size(), 2u);
+  }
+  // A kill in the middle of an append leaves part of an entry: it is cut, the others stay readable.
+  const fs::path pack = d / "results.pack";
+  const auto complete = fs::file_size(pack);
+  {
+    std::ofstream out(pack, std::ios::binary | std::ios::app);
+    out << "MLFR\x40\x00\x00\x00partial";
+  }
+  ResultCache cache(d);
+  EXPECT_EQ(fs::file_size(pack), complete);
+  ASSERT_EQ(cache.size(), 2u);
+  ASSERT_TRUE(cache.get(k1).has_value());
+  EXPECT_EQ((*cache.get(k1))["v"].get<std::vector<double>>(), curve);
+  EXPECT_EQ((*cache.get(k2))["v"], 2);
+  EXPECT_FALSE(cache.get(k3).has_value());
+  cache.put(k3, {{"key", k3}, {"v", 3}});
+  ResultCache again(d);
+  EXPECT_EQ(again.size(), 3u);
+  EXPECT_EQ((*again.get(k3))["v"], 3);
+  // An entry whose stored key differs from the one asked for is not served.
+  const std::string k4(64, '4');
+  again.put(k4, {{"key", k1}, {"v", 4}});
+  EXPECT_FALSE(again.get(k4).has_value());
+  fs::remove_all(d);
+}
+
 fs::path write_campaign(const fs::path& d, const std::string& text) {
   std::ofstream(d / "c.toml") << text;
   return d / "c.toml";
@@ -173,6 +207,19 @@ closure = "f"
       "cycle");
   expect_error("[[stage]]\nname = \"s\"\nkind = \"sweep\"\nmodel = \"hcs\"\non_failure = \"ignore\"\n",
                "on_failure = 'ignore' unknown");
+  // A calibration target from a stage: that stage becomes an input; it must be a sweep or run and the
+  // calibration must name the target's abscissa.
+  const std::string sweep = "[[stage]]\nname = \"s\"\nkind = \"sweep\"\nmodel = \"hcs\"\n";
+  const std::string cal =
+      "[[stage]]\nname = \"c\"\nkind = \"calibrate\"\nmodel = \"hcs\"\ntarget = \"stage:s\"\n"
+      "parameters = {e = {lo = 0.5, hi = 0.99}}\n";
+  auto cs = load_campaign(write_campaign(d, head + sweep + cal + "target_x = \"e\"\n"));
+  EXPECT_EQ(cs.stages[1].deps, std::vector<std::string>{"s"});
+  expect_error(sweep + cal, "needs target_x");
+  expect_error(sweep + "[[stage]]\nname = \"f\"\nkind = \"fit\"\ninput = \"s\"\n" +
+                   "[[stage]]\nname = \"c\"\nkind = \"calibrate\"\nmodel = \"hcs\"\ntarget = \"stage:f\"\n"
+                   "target_x = \"e\"\nparameters = {e = {lo = 0.5, hi = 0.99}}\n",
+               "target 'stage:f' is a fit stage");
   fs::remove_all(d);
 }
 

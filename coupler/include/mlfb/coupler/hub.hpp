@@ -1,7 +1,9 @@
 #pragma once
 /// The campaign hub: a task queue per model, dispatch to idle workers, results to the journal and the
 /// result cache, failure policies. Stage code calls run_tasks() from its own thread; the MPI traffic
-/// stays on the thread that called serve().
+/// stays on the thread that called serve(). A worker that answers gets its next task at once; its
+/// result is made durable by a writer thread (cache entries and journal records of all results that
+/// arrived together, one flush each: group commit) before any stage sees it.
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
@@ -10,6 +12,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <string>
 #include <vector>
@@ -87,6 +90,8 @@ class Hub {
   void serve(const Role& role, const std::function<void(Hub&)>& body);
 
   Journal& journal() { return journal_; }
+  /// The cached outcome of a finished task (observables, records), or nothing.
+  std::optional<Json> cached(const std::string& key) const { return cache_.get(key); }
   HubStats stats() const;
   /// Number of accepted workers per model.
   std::map<std::string, int> workers() const;
@@ -111,7 +116,14 @@ class Hub {
 
   void submit_locked(std::shared_ptr<Job> job);
   void complete_locked(const std::shared_ptr<Job>& job, TaskOutcome outcome);
-  void handle_result_locked(Worker& w, const Message& m);
+  struct Arrived {
+    std::shared_ptr<Job> job;
+    Message message;
+    int worker = 0;
+  };
+  void handle_result_locked(Worker& w, Message m);
+  void finish_result_locked(const std::shared_ptr<Job>& job, const Message& m);
+  void writer_loop();
   void dispatch_locked();
   void check_limits_locked(double now);
   void write_status_locked(double now);
@@ -124,6 +136,11 @@ class Hub {
 
   mutable std::mutex mutex_;
   std::condition_variable done_cv_;
+  std::condition_variable wake_cv_;    ///< wakes the MPI thread (new tasks, results made durable)
+  std::condition_variable writer_cv_;  ///< wakes the writer thread
+  std::deque<Arrived> arrived_;        ///< results not yet durable
+  bool writing_ = false;               ///< the writer holds results it is making durable
+  bool writer_quit_ = false;
   std::map<std::string, std::deque<std::shared_ptr<Job>>> queues_;  ///< by model
   std::map<std::string, std::shared_ptr<Job>> inflight_;            ///< by key
   std::map<int, Worker> workers_;                                   ///< by world rank

@@ -1,7 +1,9 @@
 #pragma once
-/// The campaign journal (append-only JSON lines, fsync after each record) and the content-addressed
-/// result cache (one CBOR file per task key, written atomically).
+/// The campaign journal (append-only JSON lines, fsync'd) and the content-addressed result cache (an
+/// append-only pack of CBOR entries indexed by task key, fsync'd per group of results).
+#include <cstdint>
 #include <filesystem>
+#include <map>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -12,8 +14,9 @@
 
 namespace mlfb::coupler {
 
-/// Append-only journal DIR/journal.jsonl. Each record gets "seq" (1, 2, ...) and is flushed to disk
-/// (fsync) before append() returns. A torn last line left by a kill is cut off when the journal opens.
+/// Append-only journal DIR/journal.jsonl. Each record gets "seq" (1, 2, ...). A durable append is
+/// flushed to disk (fsync) before it returns, together with every record written before it. A torn
+/// last line left by a kill is cut off when the journal opens.
 class Journal {
  public:
   explicit Journal(const std::filesystem::path& file);
@@ -21,8 +24,11 @@ class Journal {
   Journal(const Journal&) = delete;
   Journal& operator=(const Journal&) = delete;
 
-  /// Appends one record (thread-safe).
-  void append(Json record);
+  /// Appends one record (thread-safe). `durable = false` only writes it (the next durable append
+  /// flushes it too): for records that nothing relies on after a crash (dispatch).
+  void append(Json record, bool durable = true);
+  /// Appends several records with one fsync (group commit).
+  void append_batch(std::vector<Json> records);
 
   /// Every complete record of a journal file (an absent file gives none).
   static std::vector<Json> read(const std::filesystem::path& file);
@@ -33,17 +39,33 @@ class Journal {
   long seq_ = 0;
 };
 
-/// Content-addressed store DIR/cache/ab/abcdef....cbor of successful task results.
+/// Content-addressed store of successful task results: the append-only pack DIR/results.pack of
+/// entries  "MLFR" | u32 key length | u64 body length | key | CBOR body, indexed by key when the
+/// cache opens. A torn last entry (a kill in the middle of an append) is ignored and overwritten by
+/// the next append. Entries DIR/ab/abcdef....cbor of the earlier one-file-per-key layout are read too.
 class ResultCache {
  public:
-  explicit ResultCache(std::filesystem::path dir) : dir_(std::move(dir)) {}
+  explicit ResultCache(std::filesystem::path dir);
+  ~ResultCache();
+  ResultCache(const ResultCache&) = delete;
+  ResultCache& operator=(const ResultCache&) = delete;
+
+  /// The entry of `key` (thread-safe), or nothing (absent or unreadable: the task is recomputed).
   std::optional<Json> get(const std::string& key) const;
-  /// Writes the entry atomically (mlfb::write_file_atomic: temporary file, fsync, rename).
-  void put(const std::string& key, const Json& value) const;
+  /// Appends one entry and flushes it to disk (fdatasync) before returning.
+  void put(const std::string& key, const Json& value);
+  /// Appends several entries with one fdatasync (group commit).
+  void put_batch(const std::vector<std::pair<std::string, Json>>& entries);
+  /// Number of entries in the pack.
+  std::size_t size() const;
 
  private:
-  std::filesystem::path path(const std::string& key) const;
+  std::filesystem::path legacy_path(const std::string& key) const;
   std::filesystem::path dir_;
+  mutable std::mutex mutex_;
+  int fd_ = -1;
+  std::uint64_t end_ = 0;  ///< end of the last complete entry (where the next one goes)
+  std::map<std::string, std::pair<std::uint64_t, std::uint64_t>> index_;  ///< key -> (body offset, length)
 };
 
 /// Canonical text of a JSON value for hashing: object keys sorted, numbers by mlfb::canonical_double.
