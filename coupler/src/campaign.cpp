@@ -21,8 +21,8 @@ const std::map<std::string, std::set<std::string>> kKindKeys{
     {"sweep", {"grid", "list"}},
     {"run", {"grid", "list", "closure"}},
     {"calibrate",
-     {"parameters", "target", "at", "observable", "algorithm", "xtol_rel", "ftol_abs", "max_evals",
-      "replicates"}},
+     {"parameters", "target", "target_x", "target_point", "at", "observable", "algorithm", "xtol_rel",
+      "ftol_abs", "max_evals", "replicates"}},
     {"fit", {"input", "x", "y", "form", "degree", "weight", "closure_name"}},
     {"publish", {"input", "closure_name"}},
 };
@@ -91,8 +91,12 @@ Campaign load_campaign(const fs::path& file, const fs::path& base_dir) {
     if (s.contains("input"))
       for (const auto& n : as_names(s["input"])) d.deps.push_back(n);
     if (s.contains("closure")) d.deps.push_back(s["closure"].get<std::string>());
-    if (s.contains("target") && s["target"].get<std::string>().rfind("stage:", 0) == 0)
+    if (s.contains("target") && s["target"].is_string() &&
+        s["target"].get<std::string>().rfind("stage:", 0) == 0)
       d.deps.push_back(s["target"].get<std::string>().substr(6));
+    if (d.kind == "calibrate")
+      MLFB_CHECK(s.contains("target") && s["target"].is_string(),
+                 "{}: stage '{}' (calibrate) needs 'target' (a CSV file or \"stage:NAME\")", where, d.name);
     if (d.kind == "fit" || d.kind == "publish")
       MLFB_CHECK(s.contains("input"), "{}: stage '{}' ({}) needs 'input'", where, d.name, d.kind);
     stage_policy(d);  // validates on_failure / retries / time_limit_s
@@ -101,6 +105,20 @@ Campaign load_campaign(const fs::path& file, const fs::path& base_dir) {
   for (const auto& d : c.stages)
     for (const auto& dep : d.deps)
       MLFB_CHECK(names.count(dep), "{}: stage '{}' consumes '{}', which is not a stage", where, d.name, dep);
+  // A calibration target taken from a stage: that stage's points (parameters, observables, records).
+  for (const auto& d : c.stages) {
+    if (d.kind != "calibrate" || d.spec["target"].get<std::string>().rfind("stage:", 0) != 0) continue;
+    const std::string from = d.spec["target"].get<std::string>().substr(6);
+    for (const auto& e : c.stages)
+      if (e.name == from)
+        MLFB_CHECK(e.kind == "sweep" || e.kind == "run",
+                   "{}: stage '{}': target 'stage:{}' is a {} stage; a target stage must be a sweep or run",
+                   where, d.name, from, e.kind);
+    MLFB_CHECK(d.spec.contains("target_x") && d.spec["target_x"].is_string(),
+               "{}: stage '{}': target 'stage:{}' needs target_x (a parameter of that stage's points or the "
+               "name of a record its model returns)",
+               where, d.name, from);
+  }
   // Cycle check (Kahn).
   std::map<std::string, int> indeg;
   for (const auto& d : c.stages) indeg[d.name] = static_cast<int>(d.deps.size());
@@ -234,6 +252,7 @@ Json run_sweep_stage(StageContext& ctx) {
     p["attempts"] = outcomes[i].attempts;
     if (outcomes[i].ok) {
       ++n_ok;
+      p["key"] = outcomes[i].key;  // its records are in the result cache under this key
       p["observables"] = outcomes[i].observables;
     } else {
       p["failure"] = {{"kind", outcomes[i].kind}, {"reason", outcomes[i].reason}};

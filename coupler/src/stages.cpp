@@ -12,6 +12,7 @@
 #include "mlfb/core/hash.hpp"
 #include "mlfb/coupler/calibrate.hpp"
 #include "mlfb/coupler/campaign.hpp"
+#include "mlfb/coupler/journal.hpp"
 #include "mlfb/version.hpp"
 
 namespace mlfb::coupler {
@@ -34,15 +35,96 @@ Json run_calibrate_stage(StageContext& ctx) {
     p.start = b.value("start", 0.5 * (p.lo + p.hi));
     params.push_back(p);
   }
-  MLFB_CHECK(s.spec.contains("target"), "stage '{}': 'target' (a CSV file) is required", s.name);
-  const std::string target_spec = s.spec["target"].get<std::string>();
-  MLFB_CHECK(target_spec.rfind("stage:", 0) != 0,
-             "stage '{}': target 'stage:...' needs a stage producing a target table; give a CSV file",
+  MLFB_CHECK(s.spec.contains("target"), "stage '{}': 'target' (a CSV file or \"stage:NAME\") is required",
              s.name);
-  const fs::path target_path = campaign_path(ctx.campaign, target_spec);
+  const std::string target_spec = s.spec["target"].get<std::string>();
   const std::string observable = s.spec.value("observable", std::string("theta_ratio"));
-  const std::string at = s.spec.value("at", std::string("t_out_star"));
-  const TargetData target = read_target_csv(target_path.string(), observable);
+  std::string at = s.spec.value("at", std::string("t_out_star"));
+  // Two ways to compare with the target:
+  //  curve  - one task per evaluation; the target's abscissae go to scene key `at` (an array) and the
+  //           model's record `observable` is compared with the target values (CSV file, or a record
+  //           of one point of a target stage);
+  //  points - one task per target row; each row is a point of the target stage (its parameters are
+  //           set in the scene) and the model's scalar observable `observable` is compared.
+  bool per_point = false;
+  std::vector<Json> row_parameters;  // points mode: the parameters of each target row
+  TargetData target;
+  Json target_info;
+  if (target_spec.rfind("stage:", 0) != 0) {
+    const fs::path target_path = campaign_path(ctx.campaign, target_spec);
+    target = read_target_csv(target_path.string(), observable);
+    target_info = {{"file", target_spec}, {"sha256", sha256_file(target_path)}};
+  } else {
+    const std::string from = target_spec.substr(6);
+    const std::string tx = s.spec.at("target_x").get<std::string>();
+    const Json& res = ctx.inputs.at(from);
+    std::vector<const Json*> ok_points;
+    for (const auto& p : res.at("points"))
+      if (p.value("ok", false)) ok_points.push_back(&p);
+    MLFB_CHECK(!ok_points.empty(), "stage '{}': target stage '{}' has no successful point", s.name, from);
+    bool tx_is_parameter = true;
+    for (const Json* p : ok_points) tx_is_parameter = tx_is_parameter && (*p)["parameters"].contains(tx);
+    target.x_name = tx;
+    target.y_name = observable;
+    target_info = {{"stage", from}, {"x", tx}, {"y", observable}};
+    if (tx_is_parameter) {
+      per_point = true;
+      for (const Json* p : ok_points) {
+        const Json& y = (*p)["observables"].contains(observable) ? (*p)["observables"][observable] : Json();
+        MLFB_CHECK(y.is_number() || y.is_null(),
+                   "stage '{}': observable '{}' of target stage '{}' is not a number", s.name, observable,
+                   from);
+        if (!y.is_number()) continue;  // e.g. a cooling time that was not reached
+        MLFB_CHECK((*p)["parameters"][tx].is_number(),
+                   "stage '{}': parameter '{}' of target stage '{}' is not a number", s.name, tx, from);
+        target.x.push_back((*p)["parameters"][tx].get<double>());
+        target.y.push_back(y.get<double>());
+        target.sigma.push_back(1.0);
+        row_parameters.push_back((*p)["parameters"]);
+      }
+      MLFB_CHECK(!target.x.empty(), "stage '{}': no point of target stage '{}' has observable '{}'", s.name,
+                 from, observable);
+      target_info["mode"] = "points";
+    } else {
+      // A record of one point (target_point = index; may be left out when the stage has one point).
+      const Json& pts = res.at("points");
+      const int idx = s.spec.value("target_point", pts.size() == 1 ? 0 : -1);
+      MLFB_CHECK(idx >= 0 && static_cast<std::size_t>(idx) < pts.size(),
+                 "stage '{}': target stage '{}' has {} points; target_point must pick one in [0, {}]", s.name,
+                 from, pts.size(), pts.size() - 1);
+      const Json& pt = pts[static_cast<std::size_t>(idx)];
+      MLFB_CHECK(pt.value("ok", false), "stage '{}': point {} of target stage '{}' failed", s.name, idx,
+                 from);
+      const auto entry = ctx.hub.cached(pt.at("key").get<std::string>());
+      MLFB_CHECK(entry.has_value(), "stage '{}': the records of point {} of stage '{}' are not in the cache",
+                 s.name, idx, from);
+      const std::vector<Record> recs = records_from_json((*entry)["records"]);
+      auto find = [&](const std::string& n) -> const Record& {
+        auto it = std::find_if(recs.begin(), recs.end(), [&](const Record& r) { return r.name == n; });
+        std::string have;
+        for (const auto& r : recs) have += (have.empty() ? "" : ", ") + r.name;
+        MLFB_CHECK(
+            it != recs.end(),
+            "stage '{}': '{}' is neither a parameter of the points of stage '{}' nor one of its records "
+            "({})",
+            s.name, n, from, have);
+        return *it;
+      };
+      const Record& rx = find(tx);
+      const Record& ry = find(observable);
+      MLFB_CHECK(rx.values.size() == ry.values.size() && !rx.values.empty(),
+                 "stage '{}': records '{}' ({} values) and '{}' ({} values) of stage '{}' differ in length",
+                 s.name, tx, rx.values.size(), observable, ry.values.size(), from);
+      target.x = rx.values;
+      target.y = ry.values;
+      target.sigma.assign(target.x.size(), 1.0);
+      target_info["mode"] = "curve";
+      target_info["point"] = idx;
+      target_info["point_parameters"] = pt["parameters"];
+    }
+    Json xy = {{"x", target.x}, {"y", target.y}};
+    target_info["sha256"] = sha256_hex(canonical_json(xy));
+  }
   const int replicates = s.spec.value("replicates", 1);
   MLFB_CHECK(replicates >= 1 && replicates <= 1000, "stage '{}': replicates = {} out of range [1, 1000]",
              s.name, replicates);
@@ -54,35 +136,45 @@ Json run_calibrate_stage(StageContext& ctx) {
   set.max_evals = s.spec.value("max_evals", 200);
   set.seed = derive_seed(ctx.campaign.seed, s.name, 0);
 
-  const std::string target_hash = sha256_file(target_path);
-  int batch_no = 0;
+  const std::size_t n_rows = per_point ? target.x.size() : 1;
   BatchModel batch = [&](const std::vector<std::vector<double>>& points) {
     std::vector<TaskRequest> rqs;
     for (const auto& x : points)
-      for (int r = 0; r < replicates; ++r) {
-        TaskRequest rq;
-        rq.stage = s.name;
-        rq.model = model;
-        rq.scene = base;
-        for (std::size_t i = 0; i < params.size(); ++i) {
-          rq.scene[params[i].name] = x[i];
-          rq.label += fmt::format("{}{}={:.10g}", i ? " " : "", params[i].name, x[i]);
+      for (int r = 0; r < replicates; ++r)
+        for (std::size_t row = 0; row < n_rows; ++row) {
+          TaskRequest rq;
+          rq.stage = s.name;
+          rq.model = model;
+          rq.scene = base;
+          if (per_point)
+            for (const auto& [k, v] : row_parameters[row].items()) rq.scene[k] = v;
+          else
+            rq.scene[at] = target.x;
+          for (std::size_t i = 0; i < params.size(); ++i) {
+            rq.scene[params[i].name] = x[i];
+            rq.label += fmt::format("{}{}={:.10g}", i ? " " : "", params[i].name, x[i]);
+          }
+          if (per_point) rq.label += fmt::format(" {}={}", target.x_name, target.x[row]);
+          rq.label += fmt::format(" rep={}", r);
+          rq.seed = derive_seed(ctx.campaign.seed, s.name + "/replicate", static_cast<std::uint64_t>(r));
+          rq.policy = policy;
+          rqs.push_back(std::move(rq));
         }
-        rq.label += fmt::format(" rep={}", r);
-        rq.scene[at] = target.x;
-        rq.seed = derive_seed(ctx.campaign.seed, s.name + "/replicate", static_cast<std::uint64_t>(r));
-        rq.policy = policy;
-        rqs.push_back(std::move(rq));
-      }
-    ++batch_no;
     const auto outs = ctx.hub.run_tasks(rqs);
-    std::vector<std::pair<std::vector<double>, std::vector<double>>> res;
-    for (std::size_t p = 0; p < points.size(); ++p) {
-      std::vector<std::vector<double>> reps;
-      for (int r = 0; r < replicates; ++r) {
-        const auto& o = outs[p * static_cast<std::size_t>(replicates) + static_cast<std::size_t>(r)];
+    // Model values at the target abscissae of one task (curve) or of n_rows tasks (points).
+    auto values_of = [&](std::size_t first) {
+      std::vector<double> v;
+      for (std::size_t row = 0; row < n_rows; ++row) {
+        const auto& o = outs[first + row];
         if (!o.ok)
           throw std::runtime_error(fmt::format("calibration task failed ({}): {}", o.kind, o.reason));
+        if (per_point) {
+          const Json& y = o.observables.contains(observable) ? o.observables[observable] : Json();
+          MLFB_CHECK(y.is_number(), "stage '{}': model '{}' returned no number for observable '{}'", s.name,
+                     model, observable);
+          v.push_back(y.get<double>());
+          continue;
+        }
         auto rec = std::find_if(o.records.begin(), o.records.end(),
                                 [&](const Record& rr) { return rr.name == observable; });
         MLFB_CHECK(rec != o.records.end(), "stage '{}': model '{}' returned no record '{}'", s.name, model,
@@ -90,8 +182,15 @@ Json run_calibrate_stage(StageContext& ctx) {
         MLFB_CHECK(rec->values.size() == target.x.size(),
                    "stage '{}': record '{}' has {} values for {} target points", s.name, observable,
                    rec->values.size(), target.x.size());
-        reps.push_back(rec->values);
+        v = rec->values;
       }
+      return v;
+    };
+    std::vector<std::pair<std::vector<double>, std::vector<double>>> res;
+    const auto reps_n = static_cast<std::size_t>(replicates);
+    for (std::size_t p = 0; p < points.size(); ++p) {
+      std::vector<std::vector<double>> reps;
+      for (std::size_t r = 0; r < reps_n; ++r) reps.push_back(values_of((p * reps_n + r) * n_rows));
       std::vector<double> mean(target.x.size(), 0.0), se;
       for (const auto& v : reps)
         for (std::size_t k = 0; k < v.size(); ++k) mean[k] += v[k] / replicates;
@@ -116,10 +215,9 @@ Json run_calibrate_stage(StageContext& ctx) {
   out["kind"] = "calibrate";
   out["model"] = model;
   out["algorithm"] = set.algorithm;
-  out["target"] = {{"file", target_spec},
-                   {"sha256", target_hash},
-                   {"points", target.y.size()},
-                   {"sigma_known", target.sigma_known}};
+  target_info["points"] = target.y.size();
+  target_info["sigma_known"] = target.sigma_known;
+  out["target"] = target_info;
   Json opt = Json::object(), unc = Json::object();
   for (std::size_t i = 0; i < params.size(); ++i) {
     opt[params[i].name] = r.optimum[i];

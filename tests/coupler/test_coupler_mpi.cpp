@@ -73,7 +73,9 @@ TEST(CampaignMpi, FailingTasksAreRecordedAndFollowTheirPolicy) {
   const Json& thr = res["stages"]["throws"];
   EXPECT_EQ(thr["n_ok"], 1);
   EXPECT_EQ(thr["points"][1]["failure"]["kind"], "input");
-  EXPECT_NE(thr["points"][1]["failure"]["reason"].get<std::string>().find("'e' = 1.5"), std::string::npos);
+  const std::string reason = thr["points"][1]["failure"]["reason"].get<std::string>();
+  EXPECT_NE(reason.find("1.5"), std::string::npos) << reason;  // the model's own words, naming the value
+  EXPECT_NE(reason.find("out of range"), std::string::npos) << reason;
   // The slow task: two attempts (retry with a new seed), both journaled as time_limit.
   const Json& slow = res["stages"]["too_slow"];
   EXPECT_EQ(slow["points"][0]["ok"], true);
@@ -145,7 +147,21 @@ TEST(CampaignMpi, KillNineThenResumeRedoesNoFinishedTask) {
   int st = 0;
   waitpid(pid, &st, 0);
   ASSERT_TRUE(WIFSIGNALED(st));
+  // Open MPI starts the hub and the workers in process groups of their own: they outlive the killed
+  // mpirun until they notice it is gone, and the hub may append a few records meanwhile. Wait until
+  // the journal has not changed for a second before taking it as the state at the kill.
+  const std::size_t at_kill = Journal::read(d / "journal.jsonl").size();
+  auto journal_size = [&] {
+    return fs::exists(d / "journal.jsonl") ? fs::file_size(d / "journal.jsonl") : 0;
+  };
+  for (int stable = 0, i = 0; stable < 4 && i < 120; ++i) {
+    const auto s0 = journal_size();
+    std::this_thread::sleep_for(std::chrono::milliseconds(250));
+    stable = journal_size() == s0 ? stable + 1 : 0;
+  }
   const auto before = Journal::read(d / "journal.jsonl");
+  std::cout << "[ kill -9 ] journal records written after mpirun was killed: " << before.size() - at_kill
+            << "\n";
   std::set<std::string> done_before;
   for (const auto& r : events(before, "result"))
     if (r["ok"].get<bool>()) done_before.insert(r["key"]);
@@ -181,6 +197,38 @@ TEST(CampaignMpi, KillNineThenResumeRedoesNoFinishedTask) {
   EXPECT_EQ(slurp(d / "results.json"), slurp(ref / "results.json"));
   fs::remove_all(d);
   fs::remove_all(ref);
+}
+
+TEST(CampaignMpi, CalibrationAgainstAnotherStageRecoversItsParameter) {
+  const fs::path d = fresh_dir("calstage");
+  auto [rc, out] =
+      run(mlfb() + " campaign run " + (kData / "calibrate_stage.toml").string() + " --dir " + d.string());
+  ASSERT_EQ(rc, 0) << out;
+  std::ifstream in(d / "results.json");
+  const Json res = Json::parse(in);
+  // The deterministic cooling model run by the target stage with e = 0.83 (curve) and e = 0.77
+  // (observable over four points): the calibration finds the e it ran with. The residual difference
+  // comes from CVODE output at other times only (rtol 1e-10), far below the 1e-3 asked for.
+  const Json& curve = res["stages"]["cal_curve"];
+  EXPECT_EQ(curve["target"]["stage"], "truth");
+  EXPECT_EQ(curve["target"]["mode"], "curve");
+  EXPECT_EQ(curve["target"]["points"], 20);
+  EXPECT_NEAR(curve["optimum"]["e"].get<double>(), 0.83, 1e-3) << curve.dump(2);
+  EXPECT_LT(curve["misfit"].get<double>(), 1e-10);
+  const Json& pts = res["stages"]["cal_points"];
+  EXPECT_EQ(pts["target"]["mode"], "points");
+  EXPECT_EQ(pts["target"]["points"], 4);
+  EXPECT_NEAR(pts["optimum"]["e"].get<double>(), 0.77, 1e-3) << pts.dump(2);
+  // The target stage is an input: the calibration started after it was done.
+  const auto journal = Journal::read(d / "journal.jsonl");
+  long truth_done = -1, cal_start = -1;
+  for (const auto& r : journal) {
+    if (r.value("event", std::string()) == "stage_done" && r["stage"] == "truth") truth_done = r["seq"];
+    if (r.value("event", std::string()) == "stage_start" && r["stage"] == "cal_curve") cal_start = r["seq"];
+  }
+  ASSERT_GT(truth_done, 0);
+  EXPECT_GT(cal_start, truth_done);
+  fs::remove_all(d);
 }
 
 TEST(CampaignMpi, HandshakeRefusesWorkerOfAnotherCodeVersion) {
