@@ -55,28 +55,34 @@ int main(int argc, char** argv) {
   for (double n = 5; n <= 75; n += quick ? 35 : 10) dens.push_back(n);
   if (theta_only) diam.clear();
   std::ofstream t1(out / (theta_only ? "unused.csv" : "displacement_rms.csv"));
-  t1 << "diameter_px,density,window_px,rms_lsq_px,rms_3point_px,valid_lsq,sigma_ac2_px2,sigma_ac2_theory_"
-        "px2\n";
-  std::vector<std::vector<double>> map_l(diam.size(), std::vector<double>(dens.size())), map_3 = map_l;
+  t1 << "diameter_px,density,window_px,rms_lsq_px,rms_3point_px,rms_conv_px,valid_lsq,valid_conv,sigma_ac2_"
+        "px2,sigma_ac2_theory_px2\n";
+  std::vector<std::vector<double>> map_l(diam.size(), std::vector<double>(dens.size())), map_3 = map_l,
+                                                                                         map_c = map_l;
   for (std::size_t i = 0; i < diam.size(); ++i)
     for (std::size_t j = 0; j < dens.size(); ++j) {
       const int tiles = 4, reps = quick ? 2 : 4;
-      const UniformTestResult l =
-          uniform_test(diam[i], dens[j], PeakFit::kLeastSquares, 0, reps, 11, true, tiles);
+      // Peak-fit displacements (thesis: lsq and 3-point, width method) and the convolution fit's mean.
+      const UniformTestResult l = uniform_test(diam[i], dens[j], PeakFit::kLeastSquares, 0, reps, 11, true,
+                                               tiles, ThetaMethod::kWidth);
       const UniformTestResult t =
-          uniform_test(diam[i], dens[j], PeakFit::kThreePoint, 0, reps, 11, true, tiles);
+          uniform_test(diam[i], dens[j], PeakFit::kThreePoint, 0, reps, 11, true, tiles, ThetaMethod::kWidth);
+      const UniformTestResult c = uniform_test(diam[i], dens[j], PeakFit::kLeastSquares, 0, reps, 11, true,
+                                               tiles, ThetaMethod::kConvolution);
       map_l[i][j] = l.rms_error_px;
       map_3[i][j] = t.rms_error_px;
-      t1 << fmt::format("{},{},{},{:.5f},{:.5f},{:.3f},{:.4f},{:.4f}\n", diam[i], dens[j], l.window,
-                        l.rms_error_px, t.rms_error_px, l.valid_fraction, l.mean_sigma_ac2,
-                        l.sigma_ac2_theory);
+      map_c[i][j] = c.rms_error_px;
+      t1 << fmt::format("{},{},{},{:.5f},{:.5f},{:.5f},{:.3f},{:.3f},{:.4f},{:.4f}\n", diam[i], dens[j],
+                        l.window, l.rms_error_px, t.rms_error_px, c.rms_error_px, l.valid_fraction,
+                        c.valid_fraction, l.mean_sigma_ac2, l.sigma_ac2_theory);
       t1.flush();
-      std::cerr << fmt::format("d {} n {}: lsq {:.4f} 3pt {:.4f}\n", diam[i], dens[j], l.rms_error_px,
-                               t.rms_error_px);
+      std::cerr << fmt::format("d {} n {}: lsq {:.4f} 3pt {:.4f} conv {:.4f}\n", diam[i], dens[j],
+                               l.rms_error_px, t.rms_error_px, c.rms_error_px);
     }
   if (!theta_only) {
     heatmap((out / "displacement_rms_lsq.png").string(), map_l, 0.0, 0.1);
     heatmap((out / "displacement_rms_3point.png").string(), map_3, 0.0, 0.1);
+    heatmap((out / "displacement_rms_conv.png").string(), map_c, 0.0, 0.1);
   }
   // 2. Relative theta error over (sigma_x^2, sigma_y^2) (Figure 2.9), 64 px windows, for a sparse
   // (d_t 4 px, 20 per window, coverage 6%) and a dense (d_t 6 px, 50 per window, coverage 35%) image.
@@ -85,23 +91,32 @@ int main(int argc, char** argv) {
     const char* name;
     double d, n;
   };
+  // Both displacement-variance estimators on the same pairs: conv (default) and width (eqs. 2.12-2.13).
   for (const Config cfg : {Config{"sparse", 4.0, 20.0}, Config{"dense", 6.0, 50.0}}) {
     std::ofstream t2(out / fmt::format("theta_error_{}.csv", cfg.name));
-    t2 << "sigma_x2_px2,sigma_y2_px2,measured_x2,measured_y2,true_x2,true_y2,theta_rel_error,rms_rel_error_"
+    t2 << "sigma_x2_px2,sigma_y2_px2,true_x2,true_y2,conv_x2,conv_y2,conv_rel_error,conv_rms_rel_error_"
           "window,"
-          "valid\n";
-    std::vector<std::vector<double>> map_t(s2.size(), std::vector<double>(s2.size()));
+          "conv_valid,width_x2,width_y2,width_rel_error,width_rms_rel_error_window,width_valid\n";
+    std::vector<std::vector<double>> map_tc(s2.size(), std::vector<double>(s2.size())), map_tw = map_tc;
     for (std::size_t i = 0; i < s2.size(); ++i)
       for (std::size_t j = 0; j < s2.size(); ++j) {
-        const GaussianTestResult g =
-            gaussian_test(s2[j], s2[i], cfg.d, cfg.n, 64, PeakFit::kLeastSquares, quick ? 1 : 2, 21);
-        map_t[i][j] = std::abs(g.theta_rel_error);
-        t2 << fmt::format("{},{},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.3f}\n", s2[j], s2[i],
-                          g.sigma_d_x2, g.sigma_d_y2, g.true_x2, g.true_y2, g.theta_rel_error,
-                          g.rms_rel_error_window, g.valid_fraction);
+        const GaussianTestResult c = gaussian_test(s2[j], s2[i], cfg.d, cfg.n, 64, PeakFit::kLeastSquares,
+                                                   quick ? 1 : 2, 21, ThetaMethod::kConvolution);
+        const GaussianTestResult w = gaussian_test(s2[j], s2[i], cfg.d, cfg.n, 64, PeakFit::kLeastSquares,
+                                                   quick ? 1 : 2, 21, ThetaMethod::kWidth);
+        map_tc[i][j] = std::abs(c.theta_rel_error);
+        map_tw[i][j] = std::abs(w.theta_rel_error);
+        t2 << fmt::format(
+            "{},{},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.3f},{:.4f},{:.4f},{:.4f},{:.4f},{:.3f}\n",
+            s2[j], s2[i], c.true_x2, c.true_y2, c.sigma_d_x2, c.sigma_d_y2, c.theta_rel_error,
+            c.rms_rel_error_window, c.valid_fraction, w.sigma_d_x2, w.sigma_d_y2, w.theta_rel_error,
+            w.rms_rel_error_window, w.valid_fraction);
         t2.flush();
+        std::cerr << fmt::format("{} ({}, {}): conv {:+.3f} width {:+.3f}\n", cfg.name, s2[j], s2[i],
+                                 c.theta_rel_error, w.theta_rel_error);
       }
-    heatmap((out / fmt::format("theta_rel_error_{}.png", cfg.name)).string(), map_t, 0.0, 0.5);
+    heatmap((out / fmt::format("theta_rel_error_{}.png", cfg.name)).string(), map_tc, 0.0, 0.5);
+    heatmap((out / fmt::format("theta_rel_error_{}_width.png", cfg.name)).string(), map_tw, 0.0, 0.5);
   }
   std::cout << "wrote " << out.string() << "\n";
   return 0;

@@ -4,8 +4,9 @@ mlfb_add_library(mlfb_piv
   SOURCES
     src/image.cpp
     src/correlate.cpp
+    src/conv_fit.cpp
     src/synth.cpp
-    src/h5io.cpp
+    src/snapshot_h5.cpp
     src/render.cpp
     src/output.cpp
     src/cli.cpp

@@ -7,6 +7,7 @@
 
 #include "mlfb/core/error.hpp"
 #include "mlfb/piv/cli.hpp"
+#include "mlfb/piv/conv_fit.hpp"
 #include "mlfb/piv/correlate.hpp"
 #include "mlfb/piv/image.hpp"
 #include "mlfb/piv/render.hpp"
@@ -53,6 +54,55 @@ TEST(PivFit, LeastSquaresRecoversGaussianWithCrossTerm) {
   EXPECT_NEAR(f.sx2, 6.0, 1e-8);
   EXPECT_NEAR(f.sy2, 3.0, 1e-8);
   EXPECT_NEAR(f.sxy, 1.5, 1e-8);
+}
+
+// Convolution fit on analytic planes: the autocorrelation is a peak with a negative ring (the shape of
+// dense images: G(Sigma_1) - 0.3 G(Sigma_2)), the cross-correlation its exact convolution with a shifted
+// Gaussian of covariance S (the convolution of Gaussians adds covariances: G(Sigma) * N(S) =
+// sqrt(det Sigma / det(Sigma + S)) G(Sigma + S)), times 0.8. The fit must return mu and S; the width method
+// (sigma_cc^2 - sigma_ac^2 of the fitted peaks, eqs. 2.12-2.13) is biased on the same planes.
+TEST(PivConvFit, RecoversCovarianceOfNonGaussianPeak) {
+  const int h = 16;
+  const double s1x = 2.2, s1y = 1.8, s2 = 9.0;                      // self peak and hole [px^2]
+  const double mx = 1.3, my = -0.7, sx = 3.0, sy = 1.2, sxy = 0.6;  // displacement mean and covariance
+  auto g = [](double ax, double ay, double axy) { return std::sqrt(ax * ay - axy * axy); };
+  auto plane = [&](double ox, double oy, double ax, double ay, double axy, double bx, double by, double bxy) {
+    auto a = gaussian_plane(h, ox, oy, s1x + ax, s1y + ay, axy);
+    const auto b = gaussian_plane(h, ox, oy, s2 + bx, s2 + by, bxy);
+    const double ca = g(s1x, s1y, 0) / g(s1x + ax, s1y + ay, axy),
+                 cb = g(s2, s2, 0) / g(s2 + bx, s2 + by, bxy);
+    for (std::size_t i = 0; i < a.size(); ++i) a[i] = ca * a[i] - 0.3 * cb * b[i];
+    return a;
+  };
+  const auto auto_plane = plane(0, 0, 0, 0, 0, 0, 0, 0);
+  auto cross = plane(mx, my, sx, sy, sxy, sx, sy, sxy);
+  for (double& v : cross) v *= 0.8;
+  const std::vector<std::uint8_t> usable(cross.size(), 1);
+  const ConvolutionFit fitter(h);
+  auto ws = fitter.workspace();
+  ConvFitStart start;
+  start.xc = 1.0;
+  start.yc = -1.0;
+  start.sx2 = 1.0;
+  start.sy2 = 1.0;
+  start.sac_x2 = s1x;
+  start.sac_y2 = s1y;
+  const ConvFitResult f = fitter.fit(*ws, cross, usable, auto_plane, usable, start);
+  ASSERT_TRUE(f.ok);
+  // Tolerance: the autocorrelation is cut at 6 sigma_ac (the hole's tail beyond is 1e-3 of its depth) and
+  // shifted by band-limited interpolation of integer samples (measured: 3e-5 px, 0.1% of S); 1e-3 px, 1%.
+  EXPECT_NEAR(f.xc, mx, 1e-3);
+  EXPECT_NEAR(f.yc, my, 1e-3);
+  EXPECT_NEAR(f.sx2, sx, 0.01 * sx);
+  EXPECT_NEAR(f.sy2, sy, 0.01 * sy);
+  EXPECT_NEAR(f.sxy, sxy, 0.01 * sx);
+  EXPECT_NEAR(f.amplitude, 0.8, 0.01);
+  // The thesis' width method on the same planes: more than 10% off (the hole narrows both fitted peaks by
+  // different amounts).
+  const PeakFitResult pc = fit_peak(cross, usable, h, PeakFit::kLeastSquares, 0.5, true, false);
+  const PeakFitResult pa = fit_peak(auto_plane, usable, h, PeakFit::kLeastSquares, 0.5, false, false);
+  ASSERT_TRUE(pc.ok && pa.ok);
+  EXPECT_GT(std::abs((pc.sx2 - pa.sx2 + pc.sy2 - pa.sy2) / (sx + sy) - 1.0), 0.1);
 }
 
 // The 3-point fit (eqs. 2.19-2.27) is exact for a Gaussian without cross term.

@@ -2,6 +2,8 @@
 // `mlfb verify CASE`); each compares with an independent reference and a stated tolerance.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "mlfb/core/verify.hpp"
 
 namespace {
@@ -31,6 +33,28 @@ TEST(PivVerify, InhomogeneousWindow) {
 TEST(PivVerify, GaussianTheta) {
   expect_pass("piv_gaussian");
 }
+// Dense images (d_t 6 px, 50 per 64 px window, coverage 35%): the exclusion hole of non-overlapping
+// images biases the width method (eqs. 2.12-2.13) by about -60%; the convolution fit uses the measured
+// autocorrelation with its hole and stays within 10% of the particles' own variances (128 windows, per-window
+// RMS ~25%, so the standard error of the mean is ~2%; the rest of the 10% is the residual bias measured over
+// the synthetic grid, docs/piv.md).
+TEST(PivVerify, GaussianThetaDenseConvolution) {
+  expect_pass("piv_gaussian", {{"sigma_x2", "1"}, {"sigma_y2", "1"}, {"diameter", "6"}, {"density", "50"}});
+}
+TEST(PivVerify, GaussianThetaDenseWidthMethodFails) {
+  const mlfb::Json r = mlfb::run_verify_case(
+      "piv_gaussian",
+      {{"sigma_x2", "1"}, {"sigma_y2", "1"}, {"diameter", "6"}, {"density", "50"}, {"theta", "width"}});
+  EXPECT_LT(r["metrics"]["theta_rel_error"].get<double>(), -0.3) << r.dump(2);
+}
+// Sparse, anisotropic and wide in one direction (Figure 2.9's band): the width method is off by more than
+// 10% there, the convolution fit within it. Wide peaks have low peak ratios: 50% valid windows required.
+TEST(PivVerify, GaussianThetaAnisotropic) {
+  expect_pass("piv_gaussian", {{"sigma_x2", "10"}, {"sigma_y2", "0.5"}, {"min_valid", "0.5"}});
+  const mlfb::Json w = mlfb::run_verify_case(
+      "piv_gaussian", {{"sigma_x2", "10"}, {"sigma_y2", "0.5"}, {"min_valid", "0.5"}, {"theta", "width"}});
+  EXPECT_GT(std::abs(w["metrics"]["theta_rel_error"].get<double>()), 0.1) << w.dump(2);
+}
 TEST(PivVerify, RenderedBed) {
   expect_pass("piv_render");
 }
@@ -38,7 +62,10 @@ TEST(PivVerify, RenderedBed) {
 // The 3-point fit is worse than least squares for large particle images (thesis Figure 2.7): at 12 px the
 // 3-point RMS error exceeds the least-squares tolerance of 0.05 px.
 TEST(PivVerify, ThreePointFailsForLargeImages) {
-  const mlfb::Json r = mlfb::run_verify_case("piv_uniform", {{"diameter", "12"}, {"fit", "3point"}});
-  const mlfb::Json l = mlfb::run_verify_case("piv_uniform", {{"diameter", "12"}, {"fit", "lsq"}});
+  // Displacements from the peak fits themselves (theta width), not from the convolution fit.
+  const mlfb::Json r =
+      mlfb::run_verify_case("piv_uniform", {{"diameter", "12"}, {"fit", "3point"}, {"theta", "width"}});
+  const mlfb::Json l =
+      mlfb::run_verify_case("piv_uniform", {{"diameter", "12"}, {"fit", "lsq"}, {"theta", "width"}});
   EXPECT_GT(r["metrics"]["rms_error_px"].get<double>(), l["metrics"]["rms_error_px"].get<double>());
 }

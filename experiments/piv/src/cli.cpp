@@ -29,6 +29,7 @@ struct AnalyseOptions {
   int first = 0, last = -1;
   PivSettings s;
   std::string fit = "lsq";
+  std::string theta = "conv";
   double particle_diameter = 0, particle_density = 0;
   bool no_baseline = false, no_zero_pad = false, no_bias = false, no_mask = false;
   std::string out;
@@ -45,6 +46,10 @@ void add_piv_options(CLI::App* c, AnalyseOptions& o) {
                 "particle diameter [m] (with --particle-density)");
   c->add_option("--particle-density", o.particle_density, "particle material density [kg/m^3]");
   c->add_option("--fit", o.fit, "peak fit: lsq (eqs. 2.28-2.29) or 3point (eqs. 2.19-2.27)")
+      ->capture_default_str();
+  c->add_option("--theta", o.theta,
+                "displacement variance: conv (R_cc fitted as R_aa convolved with a Gaussian) or width "
+                "(sigma_cc^2 - sigma_ac^2, eqs. 2.12-2.13)")
       ->capture_default_str();
   c->add_option("--fit-fraction", o.s.fit_fraction, "least squares: points above this fraction of the peak")
       ->capture_default_str();
@@ -64,6 +69,7 @@ void add_piv_options(CLI::App* c, AnalyseOptions& o) {
 
 void finish_piv_options(AnalyseOptions& o) {
   o.s.fit = parse_peak_fit(o.fit);
+  o.s.theta = parse_theta_method(o.theta);
   o.s.local_baseline = !o.no_baseline;
   o.s.zero_pad = !o.no_zero_pad;
   o.s.bias_correction = !o.no_bias;
@@ -295,6 +301,8 @@ int run_cli(const std::vector<std::string>& args_in) {
   re->add_option("--seed", rs.seed, "noise seed")->capture_default_str();
   re->add_flag("--analyse", render_analyse, "also run the PIV analysis and write compare.csv (PIV - truth)");
   re->add_option("--fit", ro.fit, "peak fit for --analyse")->capture_default_str();
+  re->add_option("--theta", ro.theta, "displacement variance for --analyse: conv or width")
+      ->capture_default_str();
   re->add_option("--out", render_out, "output directory")->required();
   re->add_flag("--force", render_force, "overwrite a non-empty output directory");
 

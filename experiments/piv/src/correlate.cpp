@@ -12,6 +12,7 @@
 #include <numeric>
 
 #include "mlfb/core/error.hpp"
+#include "mlfb/piv/conv_fit.hpp"
 
 namespace mlfb::piv {
 
@@ -19,6 +20,16 @@ PeakFit parse_peak_fit(const std::string& name) {
   if (name == "lsq" || name == "least-squares") return PeakFit::kLeastSquares;
   if (name == "3point" || name == "three-point") return PeakFit::kThreePoint;
   throw InputError(fmt::format("peak fit '{}' unknown; allowed: lsq, 3point", name));
+}
+
+ThetaMethod parse_theta_method(const std::string& name) {
+  if (name == "conv" || name == "convolution") return ThetaMethod::kConvolution;
+  if (name == "width") return ThetaMethod::kWidth;
+  throw InputError(fmt::format("theta method '{}' unknown; allowed: conv, width", name));
+}
+
+std::string to_string(ThetaMethod method) {
+  return method == ThetaMethod::kConvolution ? "conv" : "width";
 }
 
 std::string to_string(PeakFit fit) {
@@ -80,29 +91,35 @@ Fit1D fit_parabola(const std::vector<double>& xs, const std::vector<double>& ls)
 }  // namespace
 
 PeakFitResult fit_peak(const std::vector<double>& r, const std::vector<std::uint8_t>& usable, int h,
-                       PeakFit fit, double fit_fraction, bool search_whole_plane, bool local_baseline) {
+                       PeakFit fit, double fit_fraction, bool search_whole_plane, bool local_baseline,
+                       const std::vector<double>* search_weight) {
   PeakFitResult res;
   const int w = 2 * h + 1;
   auto idx = [w, h](int sx, int sy) { return std::size_t(sy + h) * std::size_t(w) + std::size_t(sx + h); };
   auto inside = [h](int sx, int sy) { return sx >= -h && sx <= h && sy >= -h && sy <= h; };
   auto ok_at = [&](int sx, int sy) { return inside(sx, sy) && usable[idx(sx, sy)] != 0; };
 
+  // Values for the peak search and the second peak: R times the weight (the in-plane overlap F_I gives the
+  // uncorrected correlation of eq. 2.3, whose noise does not grow towards the plane's edge).
+  auto sv = [&](std::size_t i) { return search_weight ? r[i] * (*search_weight)[i] : r[i]; };
   // Integer peak: the highest usable value (the autocorrelation peak is at zero shift).
   int mx = 0, my = 0;
-  double best = -std::numeric_limits<double>::infinity();
+  double best_s = -std::numeric_limits<double>::infinity();
   if (search_whole_plane) {
     for (int sy = -h; sy <= h; ++sy)
       for (int sx = -h; sx <= h; ++sx)
-        if (usable[idx(sx, sy)] && r[idx(sx, sy)] > best) {
-          best = r[idx(sx, sy)];
+        if (usable[idx(sx, sy)] && sv(idx(sx, sy)) > best_s) {
+          best_s = sv(idx(sx, sy));
           mx = sx;
           my = sy;
         }
   } else if (ok_at(0, 0)) {
-    best = r[idx(0, 0)];
+    best_s = sv(idx(0, 0));
   }
-  if (!(best > 0.0)) return res;
+  const double best = ok_at(mx, my) ? r[idx(mx, my)] : 0.0;
+  if (!(best > 0.0) || !(best_s > 0.0)) return res;
   res.height = best;
+  res.search_height = best_s;
 
   // Connected region (4-neighbour) around the peak above fit_fraction of its height (thesis 2.2.3).
   const double thr = fit_fraction * best;
@@ -128,7 +145,7 @@ PeakFitResult fit_peak(const std::vector<double>& r, const std::vector<std::uint
   for (int sy = -h; sy <= h; ++sy)
     for (int sx = -h; sx <= h; ++sx) {
       if (!usable[idx(sx, sy)]) continue;
-      const double v = r[idx(sx, sy)];
+      const double v = sv(idx(sx, sy));
       if (v <= second) continue;
       bool is_max = true, near_peak = false;
       for (int ey = -1; ey <= 1 && is_max; ++ey)
@@ -137,7 +154,7 @@ PeakFitResult fit_peak(const std::vector<double>& r, const std::vector<std::uint
           const int nx = sx + ex, ny = sy + ey;
           if (!inside(nx, ny)) continue;
           if (region[idx(nx, ny)]) near_peak = true;
-          if (usable[idx(nx, ny)] && r[idx(nx, ny)] >= v) {
+          if (usable[idx(nx, ny)] && sv(idx(nx, ny)) >= v) {
             is_max = false;
             break;
           }
@@ -390,9 +407,11 @@ void extract(const double* real, int p, int h, double scale, std::vector<double>
 // F_I[s] = (1/N^2) sum_i m1[i] m2[i+s], the fraction of pixel pairs inside the particle region at shift s,
 // which reduces to eq. 2.5 for a full mask. Values where F_I is below min_overlap * F_I[0] are not used.
 void bias_correct(std::vector<double>& r, const std::vector<double>* fi, int n, int h, bool correct,
-                  double min_overlap, std::vector<std::uint8_t>& usable) {
+                  double min_overlap, std::vector<std::uint8_t>& usable,
+                  std::vector<double>* weight = nullptr) {
   const int w = 2 * h + 1;
   usable.assign(r.size(), 1);
+  if (weight) weight->assign(r.size(), 0.0);
   const double f0 = fi ? (*fi)[std::size_t(h) * w + std::size_t(h)] : 1.0;
   for (int sy = -h; sy <= h; ++sy)
     for (int sx = -h; sx <= h; ++sx) {
@@ -403,6 +422,8 @@ void bias_correct(std::vector<double>& r, const std::vector<double>* fi, int n, 
         r[i] = 0.0;
         continue;
       }
+      // Weight that turns the corrected value back into the uncorrected one (1 without correction).
+      if (weight) (*weight)[i] = correct ? f / f0 : 1.0;
       if (correct) r[i] /= f;
     }
 }
@@ -434,7 +455,8 @@ void Correlator::correlate(Workspace& ws, const std::vector<double>& a, const st
   extract(ws.real, p_, h, scale, out.auto_b);
 
   if (mask_a == nullptr && mask_b == nullptr) {
-    bias_correct(out.cross, nullptr, n_, h, bias_correction, min_overlap, out.usable_cross);
+    bias_correct(out.cross, nullptr, n_, h, bias_correction, min_overlap, out.usable_cross,
+                 &out.overlap_cross);
     bias_correct(out.auto_a, nullptr, n_, h, bias_correction, min_overlap, out.usable_a);
     bias_correct(out.auto_b, nullptr, n_, h, bias_correction, min_overlap, out.usable_b);
     return;
@@ -457,7 +479,7 @@ void Correlator::correlate(Workspace& ws, const std::vector<double>& a, const st
     for (double& v : fi) v = std::round(v) / (double(n_) * n_);
   };
   overlap(ws.fma, ws.fmb);
-  bias_correct(out.cross, &fi, n_, h, bias_correction, min_overlap, out.usable_cross);
+  bias_correct(out.cross, &fi, n_, h, bias_correction, min_overlap, out.usable_cross, &out.overlap_cross);
   overlap(ws.fma, ws.fma);
   bias_correct(out.auto_a, &fi, n_, h, bias_correction, min_overlap, out.usable_a);
   overlap(ws.fmb, ws.fmb);
@@ -482,7 +504,7 @@ void correlate_direct(const std::vector<double>& a, const std::vector<double>& b
   direct(a, b, out.cross);
   direct(a, a, out.auto_a);
   direct(b, b, out.auto_b);
-  bias_correct(out.cross, nullptr, n, h, bias_correction, min_overlap, out.usable_cross);
+  bias_correct(out.cross, nullptr, n, h, bias_correction, min_overlap, out.usable_cross, &out.overlap_cross);
   bias_correct(out.auto_a, nullptr, n, h, bias_correction, min_overlap, out.usable_a);
   bias_correct(out.auto_b, nullptr, n, h, bias_correction, min_overlap, out.usable_b);
 }
@@ -641,6 +663,8 @@ PivField analyse_pair(const Image& a, const Image& b, const PivSettings& s) {
   }
 
   const Correlator corr(n, s.zero_pad);  // plans created before the parallel region
+  std::unique_ptr<ConvolutionFit> conv;
+  if (s.theta == ThetaMethod::kConvolution) conv = std::make_unique<ConvolutionFit>(n / 2);
   const int threads = s.threads > 0 ? s.threads : omp_get_max_threads();
   const double m2 = s.magnification * s.magnification;
   const double mass = s.particle_mass > 0.0 ? s.particle_mass : 1.0;
@@ -649,6 +673,8 @@ PivField analyse_pair(const Image& a, const Image& b, const PivSettings& s) {
 #pragma omp parallel num_threads(threads)
   {
     auto ws = corr.workspace();
+    ConvolutionFit::WorkspacePtr cws;
+    if (conv) cws = conv->workspace();
     Correlator::Planes planes;
     std::vector<double> wa(std::size_t(n) * n), wb(std::size_t(n) * n);
     std::vector<std::uint8_t> ma(std::size_t(n) * n), mb(std::size_t(n) * n);
@@ -696,13 +722,14 @@ PivField analyse_pair(const Image& a, const Image& b, const PivSettings& s) {
       corr.correlate(*ws, wa, wb, full_masks ? nullptr : &ma, full_masks ? nullptr : &mb, s.bias_correction,
                      s.min_overlap, planes);
       const PeakFitResult pc = fit_peak(planes.cross, planes.usable_cross, planes.half, s.fit, s.fit_fraction,
-                                        true, s.local_baseline);
+                                        true, s.local_baseline, &planes.overlap_cross);
       const PeakFitResult pa = fit_peak(planes.auto_a, planes.usable_a, planes.half, s.fit, s.fit_fraction,
                                         false, s.local_baseline);
       const PeakFitResult pb = fit_peak(planes.auto_b, planes.usable_b, planes.half, s.fit, s.fit_fraction,
                                         false, s.local_baseline);
-      r.peak_ratio =
-          pc.height > 0 ? std::min(1000.0, pc.height / std::max(pc.second, 1e-3 * pc.height)) : 0.0;
+      r.peak_ratio = pc.search_height > 0
+                         ? std::min(1000.0, pc.search_height / std::max(pc.second, 1e-3 * pc.search_height))
+                         : 0.0;
       if (!pc.ok || (!pa.ok && !pb.ok)) {
         r.flags |= kFlagFitFailed;
         continue;
@@ -720,6 +747,35 @@ PivField analyse_pair(const Image& a, const Image& b, const PivSettings& s) {
       // particle-image (autocorrelation) width.
       r.sigma_d_x2 = r.sigma_cc_x2 - r.sigma_ac_x2;
       r.sigma_d_y2 = r.sigma_cc_y2 - r.sigma_ac_y2;
+      if (conv) {
+        // Whole-peak fit: R_cc = a [R_aa * G_S](s - mu) + b with R_aa the autocorrelation of frame A
+        // (conv_fit.hpp). Frame A, not the mean of both: the cross-correlation's pair terms are frame-A
+        // pair vectors x_j - x_i shifted by the displacement d_j, which is independent of them, whereas the
+        // pair vectors of frame B contain the displacements (the mean of both underestimates dense beds'
+        // sigma_d^2 by a third, docs/piv.md). Frame B is the fallback when A's peak cannot be fitted.
+        const bool use_a = pa.ok;
+        const std::vector<double>& auto_ref = use_a ? planes.auto_a : planes.auto_b;
+        const std::vector<std::uint8_t>& auto_usable = use_a ? planes.usable_a : planes.usable_b;
+        ConvFitStart start;
+        start.xc = pc.xc;
+        start.yc = pc.yc;
+        start.sx2 = r.sigma_d_x2;
+        start.sy2 = r.sigma_d_y2;
+        start.sac_x2 = use_a ? pa.sx2 : pb.sx2;
+        start.sac_y2 = use_a ? pa.sy2 : pb.sy2;
+        const ConvFitResult cf =
+            conv->fit(*cws, planes.cross, planes.usable_cross, auto_ref, auto_usable, start);
+        if (cf.ok) {
+          // The fitted mean uses the whole peak: 1.5-2.5x lower RMS error than the peak fit (docs/piv.md).
+          r.dx = cf.xc;
+          r.dy = cf.yc;
+          r.sigma_d_x2 = cf.sx2;
+          r.sigma_d_y2 = cf.sy2;
+          r.sigma_d_xy = cf.sxy;
+        } else {
+          r.flags |= kFlagConvFallback;
+        }
+      }
       if (r.sigma_d_x2 < 0 || r.sigma_d_y2 < 0) r.flags |= kFlagNegativeVariance;
       r.u = r.dx * s.magnification / s.dt;
       r.v = r.dy * s.magnification / s.dt;

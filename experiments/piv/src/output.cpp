@@ -6,8 +6,8 @@
 #include <filesystem>
 #include <fstream>
 
-#include "h5io.hpp"
 #include "mlfb/core/error.hpp"
+#include "mlfb/core/fields.hpp"
 #include "mlfb/core/rundir.hpp"
 #include "mlfb/piv/image.hpp"
 
@@ -46,6 +46,7 @@ Json summary_json(const PivField& f) {
   j["settings"] = {{"window_px", s.window},
                    {"overlap", s.overlap},
                    {"fit", to_string(s.fit)},
+                   {"theta_method", to_string(s.theta)},
                    {"fit_fraction", s.fit_fraction},
                    {"local_baseline", s.local_baseline},
                    {"zero_pad", s.zero_pad},
@@ -80,96 +81,70 @@ void prepare_output_dir(const std::string& dir, bool force) {
 
 namespace {
 
-void write_h5(const std::string& path, const PivField& f) {
-  const std::string tmp = path + ".tmp";
-  {
-    const h5::Id file = h5::create_file(tmp);
-    h5::attr_string(file.get(), "schema", "mlfb.piv.fields/1");
-    const h5::Id g = h5::create_group(file.get(), "piv");
-    const std::vector<hsize_t> dims{hsize_t(f.ny), hsize_t(f.nx)};
-    const double m = f.settings.magnification;
-    auto col = [&](auto get) {
-      std::vector<double> v(f.windows.size());
-      std::transform(f.windows.begin(), f.windows.end(), v.begin(), get);
-      return v;
-    };
-    h5::write_doubles(g.get(), "x_px", col([](const WindowResult& w) { return w.x; }), dims, "px");
-    h5::write_doubles(g.get(), "y_px", col([](const WindowResult& w) { return w.y; }), dims, "px");
-    h5::write_doubles(g.get(), "x", col([m](const WindowResult& w) { return w.x * m; }), dims, "m");
-    h5::write_doubles(g.get(), "y", col([m](const WindowResult& w) { return w.y * m; }), dims, "m");
-    h5::write_doubles(g.get(), "dx", col([](const WindowResult& w) { return w.dx; }), dims, "px");
-    h5::write_doubles(g.get(), "dy", col([](const WindowResult& w) { return w.dy; }), dims, "px");
-    h5::write_doubles(g.get(), "u", col([](const WindowResult& w) { return w.u; }), dims, "m/s");
-    h5::write_doubles(g.get(), "v", col([](const WindowResult& w) { return w.v; }), dims, "m/s");
-    h5::write_doubles(g.get(), "sigma_cc_x2", col([](const WindowResult& w) { return w.sigma_cc_x2; }), dims,
-                      "px^2");
-    h5::write_doubles(g.get(), "sigma_cc_y2", col([](const WindowResult& w) { return w.sigma_cc_y2; }), dims,
-                      "px^2");
-    h5::write_doubles(g.get(), "sigma_cc_xy", col([](const WindowResult& w) { return w.sigma_cc_xy; }), dims,
-                      "px^2");
-    h5::write_doubles(g.get(), "sigma_ac_x2", col([](const WindowResult& w) { return w.sigma_ac_x2; }), dims,
-                      "px^2");
-    h5::write_doubles(g.get(), "sigma_ac_y2", col([](const WindowResult& w) { return w.sigma_ac_y2; }), dims,
-                      "px^2");
-    h5::write_doubles(g.get(), "sigma_d_x2", col([](const WindowResult& w) { return w.sigma_d_x2; }), dims,
-                      "px^2");
-    h5::write_doubles(g.get(), "sigma_d_y2", col([](const WindowResult& w) { return w.sigma_d_y2; }), dims,
-                      "px^2");
-    const std::string tu = f.settings.particle_mass > 0 ? "kg m^2/s^2" : "m^2/s^2";
-    h5::write_doubles(g.get(), "theta_x", col([](const WindowResult& w) { return w.theta_x; }), dims, tu);
-    h5::write_doubles(g.get(), "theta_y", col([](const WindowResult& w) { return w.theta_y; }), dims, tu);
-    h5::write_doubles(g.get(), "theta", col([](const WindowResult& w) { return w.theta; }), dims, tu);
-    h5::write_doubles(g.get(), "peak_ratio", col([](const WindowResult& w) { return w.peak_ratio; }), dims,
-                      "");
-    h5::write_doubles(g.get(), "mask_fraction", col([](const WindowResult& w) { return w.mask_fraction; }),
-                      dims, "");
-    std::vector<std::uint32_t> flags(f.windows.size());
-    std::vector<std::int32_t> valid(f.windows.size());
-    for (std::size_t k = 0; k < flags.size(); ++k) {
-      flags[k] = f.windows[k].flags;
-      valid[k] = f.windows[k].valid() ? 1 : 0;
-    }
-    h5::write_u32(g.get(), "flags", flags, dims);
-    h5::write_ints(g.get(), "valid", valid, dims, "");
-    h5::attr_double(g.get(), "dt", f.settings.dt);
-    h5::attr_double(g.get(), "magnification", f.settings.magnification);
-    h5::attr_double(g.get(), "window_px", f.settings.window);
-    h5::attr_double(g.get(), "step_px", f.step);
-  }
-  fs::rename(tmp, path);
-}
-
-std::string xdmf(const PivField& f) {
+// fields.h5 + fields.xdmf through core's FieldWriter: one output time (t = 0), the window grid as the
+// cells of a uniform grid in metres (x = column, y = row downwards, nz = 1), every per-window quantity a
+// cell-centred scalar with its unit.
+void write_fields(const std::string& dir, const PivField& f) {
   const double m = f.settings.magnification;
-  const double x0 = f.windows.empty() ? 0 : f.windows.front().x * m,
-               y0 = f.windows.empty() ? 0 : f.windows.front().y * m;
-  std::string s = fmt::format(
-      "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n  <Grid Name=\"piv\" "
-      "GridType=\"Uniform\">\n"
-      "   <Topology TopologyType=\"2DCoRectMesh\" Dimensions=\"{0} {1}\"/>\n"
-      "   <Geometry GeometryType=\"ORIGIN_DXDY\">\n"
-      "    <DataItem Dimensions=\"2\" Format=\"XML\">{2:.9g} {3:.9g}</DataItem>\n"
-      "    <DataItem Dimensions=\"2\" Format=\"XML\">{4:.9g} {4:.9g}</DataItem>\n   </Geometry>\n",
-      f.ny, f.nx, y0, x0, f.step * m);
-  const char* names[] = {"dx",          "dy",          "u",           "v",          "sigma_cc_x2",
-                         "sigma_cc_y2", "sigma_ac_x2", "sigma_ac_y2", "sigma_d_x2", "sigma_d_y2",
-                         "theta_x",     "theta_y",     "theta",       "peak_ratio"};
-  for (const char* n : names)
-    s += fmt::format(
-        "   <Attribute Name=\"{0}\" AttributeType=\"Scalar\" Center=\"Node\">\n"
-        "    <DataItem Dimensions=\"{1} {2}\" NumberType=\"Float\" Precision=\"8\" "
-        "Format=\"HDF\">fields.h5:/piv/{0}</DataItem>\n"
-        "   </Attribute>\n",
-        n, f.ny, f.nx);
-  for (const char* n : {"flags", "valid"})
-    s += fmt::format(
-        "   <Attribute Name=\"{0}\" AttributeType=\"Scalar\" Center=\"Node\">\n"
-        "    <DataItem Dimensions=\"{1} {2}\" NumberType=\"{3}\" Precision=\"4\" "
-        "Format=\"HDF\">fields.h5:/piv/{0}</DataItem>\n"
-        "   </Attribute>\n",
-        n, f.ny, f.nx, std::string(n) == "flags" ? "UInt" : "Int");
-  s += "  </Grid>\n </Domain>\n</Xdmf>\n";
-  return s;
+  UniformGrid grid;
+  grid.n = {std::size_t(f.nx), std::size_t(f.ny), 1};
+  const double step = f.step * m;
+  const double x0 = f.windows.empty() ? 0.0 : f.windows.front().x * m,
+               y0 = f.windows.empty() ? 0.0 : f.windows.front().y * m;
+  grid.origin = {x0 - 0.5 * step, y0 - 0.5 * step, 0.0};
+  grid.spacing = {step, step, step};
+  FieldWriter out(dir, grid);
+  out.begin(0.0);
+  auto put = [&](const char* name, auto get, const std::string& unit) {
+    std::vector<double> v(f.windows.size());
+    std::transform(f.windows.begin(), f.windows.end(), v.begin(), get);
+    out.scalar(name, v, unit);
+  };
+  put(
+      "x_px", [](const WindowResult& w) { return w.x; }, "px");
+  put(
+      "y_px", [](const WindowResult& w) { return w.y; }, "px");
+  put(
+      "dx", [](const WindowResult& w) { return w.dx; }, "px");
+  put(
+      "dy", [](const WindowResult& w) { return w.dy; }, "px");
+  put(
+      "u", [](const WindowResult& w) { return w.u; }, "m/s");
+  put(
+      "v", [](const WindowResult& w) { return w.v; }, "m/s");
+  put(
+      "sigma_cc_x2", [](const WindowResult& w) { return w.sigma_cc_x2; }, "px^2");
+  put(
+      "sigma_cc_y2", [](const WindowResult& w) { return w.sigma_cc_y2; }, "px^2");
+  put(
+      "sigma_cc_xy", [](const WindowResult& w) { return w.sigma_cc_xy; }, "px^2");
+  put(
+      "sigma_ac_x2", [](const WindowResult& w) { return w.sigma_ac_x2; }, "px^2");
+  put(
+      "sigma_ac_y2", [](const WindowResult& w) { return w.sigma_ac_y2; }, "px^2");
+  put(
+      "sigma_d_x2", [](const WindowResult& w) { return w.sigma_d_x2; }, "px^2");
+  put(
+      "sigma_d_y2", [](const WindowResult& w) { return w.sigma_d_y2; }, "px^2");
+  put(
+      "sigma_d_xy", [](const WindowResult& w) { return w.sigma_d_xy; }, "px^2");
+  const std::string tu = f.settings.particle_mass > 0 ? "kg m^2/s^2" : "m^2/s^2";
+  put(
+      "theta_x", [](const WindowResult& w) { return w.theta_x; }, tu);
+  put(
+      "theta_y", [](const WindowResult& w) { return w.theta_y; }, tu);
+  put(
+      "theta", [](const WindowResult& w) { return w.theta; }, tu);
+  put(
+      "peak_ratio", [](const WindowResult& w) { return w.peak_ratio; }, "1");
+  put(
+      "mask_fraction", [](const WindowResult& w) { return w.mask_fraction; }, "1");
+  put(
+      "flags", [](const WindowResult& w) { return double(w.flags); }, "1");
+  put(
+      "valid", [](const WindowResult& w) { return w.valid() ? 1.0 : 0.0; }, "1");
+  out.end();
+  out.close();
 }
 
 std::string csv(const PivField& f) {
@@ -266,8 +241,7 @@ void write_analysis(const std::string& dir, const PivField& f, const Json& meta,
   for (const WindowResult& w : f.windows)
     if (w.valid()) tmax = std::max(tmax, w.theta);
   sum["map_theta_max"] = tmax;
-  write_h5((fs::path(dir) / "fields.h5").string(), f);
-  write_text_atomic((fs::path(dir) / "fields.xdmf").string(), xdmf(f));
+  write_fields(dir, f);
   write_text_atomic((fs::path(dir) / "windows.csv").string(), csv(f));
   int width = 0, height = 0;
   if (!f.windows.empty()) {

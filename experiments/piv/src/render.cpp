@@ -2,20 +2,43 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <random>
+#include <stdexcept>
 
-#include "h5io.hpp"
 #include "mlfb/core/error.hpp"
+#include "mlfb/core/h5.hpp"
 #include "mlfb/piv/synth.hpp"
+#include "snapshot_h5.hpp"
 
 namespace mlfb::piv {
 
+namespace {
+
+// core's h5 reports errors as std::runtime_error("FILE:/object: ..."); for a user's snapshot file they are
+// input errors (exit status 2).
+template <class F>
+auto as_input_error(F&& f) {
+  try {
+    return f();
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::runtime_error& e) {
+    throw InputError(e.what());
+  }
+}
+
+h5::File open_snapshot_file(const std::string& path) {
+  MLFB_CHECK(std::filesystem::is_regular_file(path), "'{}': no such snapshot file", path);
+  return as_input_error([&] { return h5::File::open(path); });
+}
+
+}  // namespace
+
 std::vector<std::string> list_snapshots(const std::string& path) {
-  const h5::Id f = h5::open_file_read(path);
-  MLFB_CHECK(h5::exists(f.get(), "snapshots"), "'{}': no /snapshots group (DPM particle snapshot schema)",
-             path);
-  const h5::Id g = h5::open_group(f.get(), "snapshots");
-  auto names = h5::children(g.get());
+  const h5::File f = open_snapshot_file(path);
+  MLFB_CHECK(f.exists("/snapshots"), "'{}': no /snapshots group (DPM particle snapshot schema)", path);
+  auto names = as_input_error([&] { return f.open_group("/snapshots").children(); });
   MLFB_CHECK(!names.empty(), "'{}': /snapshots is empty", path);
   // Numeric step names sort numerically.
   std::stable_sort(names.begin(), names.end(), [](const std::string& a, const std::string& b) {
@@ -33,31 +56,39 @@ ParticleSnapshot read_snapshot(const std::string& path, const std::string& step)
   MLFB_CHECK(std::find(names.begin(), names.end(), name) != names.end(),
              "'{}': snapshot '{}' not found; available: {} .. {} ({} snapshots)", path, name, names.front(),
              names.back(), names.size());
-  const h5::Id f = h5::open_file_read(path);
-  const h5::Id g = h5::open_group(f.get(), "snapshots/" + name);
+  const std::string group = "/snapshots/" + name;
   ParticleSnapshot s;
   s.step = name;
   try {
-    s.time = h5::read_attr_double(g.get(), "time");
-    const auto lo = h5::read_attr_doubles(g.get(), "domain_min");
-    const auto hi = h5::read_attr_doubles(g.get(), "domain_max");
+    const h5::File f = open_snapshot_file(path);
+    const h5::Node g = as_input_error([&] { return f.open_group(group); });
+    s.time = as_input_error([&] { return g.attr_real(".", "time"); });
+    // Array attributes: not expressible with core's h5 (snapshot_h5.hpp).
+    const auto lo = detail::read_attr_array(path, group, "domain_min");
+    const auto hi = detail::read_attr_array(path, group, "domain_max");
     MLFB_CHECK(lo.size() == 3 && hi.size() == 3, "domain_min/domain_max must have 3 values");
     for (int k = 0; k < 3; ++k) {
       s.domain_min[std::size_t(k)] = lo[std::size_t(k)];
       s.domain_max[std::size_t(k)] = hi[std::size_t(k)];
       MLFB_CHECK(hi[std::size_t(k)] > lo[std::size_t(k)], "domain_max must exceed domain_min on axis {}", k);
     }
-    std::vector<hsize_t> dp, dv, dd, ds;
-    const auto pos = h5::read_doubles(g.get(), "position", dp);
-    const auto vel = h5::read_doubles(g.get(), "velocity", dv);
-    s.diameter = h5::read_doubles(g.get(), "diameter", dd);
+    h5::Shape dp, dv, dd;
+    for (const char* item : {"position", "velocity", "diameter"})
+      MLFB_CHECK(g.exists(item), "dataset '{}' missing", item);
+    const auto pos = as_input_error([&] { return g.read<double>("position", &dp); });
+    const auto vel = as_input_error([&] { return g.read<double>("velocity", &dv); });
+    s.diameter = as_input_error([&] { return g.read<double>("diameter", &dd); });
     const std::size_t n = s.diameter.size();
+    MLFB_CHECK(dd.size() == 1, "diameter must be a 1-D array of N values");
     MLFB_CHECK(dp.size() == 2 && dp[1] == 3 && dp[0] == n, "position must be N x 3 with N = {} (diameters)",
                n);
     MLFB_CHECK(dv.size() == 2 && dv[1] == 3 && dv[0] == n, "velocity must be N x 3 with N = {}", n);
-    if (h5::exists(g.get(), "species")) {
-      s.species = h5::read_ints(g.get(), "species", ds);
-      MLFB_CHECK(s.species.size() == n, "species must have N = {} values", n);
+    if (g.exists("species")) {
+      // int32 in the file, converted by HDF5 on reading.
+      const auto sp = as_input_error([&] { return g.read<std::int64_t>("species"); });
+      MLFB_CHECK(sp.size() == n, "species must have N = {} values", n);
+      s.species.resize(n);
+      std::transform(sp.begin(), sp.end(), s.species.begin(), [](std::int64_t v) { return std::int32_t(v); });
     } else {
       s.species.assign(n, 0);
     }
@@ -76,27 +107,7 @@ ParticleSnapshot read_snapshot(const std::string& path, const std::string& step)
 }
 
 void write_snapshots(const std::string& path, const std::vector<ParticleSnapshot>& snaps) {
-  const h5::Id f = h5::create_file(path);
-  h5::attr_string(f.get(), "schema", "mlfb.dpm.snapshot/1");
-  const h5::Id root = h5::create_group(f.get(), "snapshots");
-  for (const ParticleSnapshot& s : snaps) {
-    const h5::Id g = h5::create_group(root.get(), s.step);
-    const std::size_t n = s.diameter.size();
-    std::vector<double> pos(3 * n), vel(3 * n);
-    for (std::size_t i = 0; i < n; ++i)
-      for (std::size_t k = 0; k < 3; ++k) {
-        pos[3 * i + k] = s.position[i][k];
-        vel[3 * i + k] = s.velocity[i][k];
-      }
-    h5::write_doubles(g.get(), "position", pos, {n, 3}, "m");
-    h5::write_doubles(g.get(), "velocity", vel, {n, 3}, "m/s");
-    h5::write_doubles(g.get(), "diameter", s.diameter, {n}, "m");
-    h5::write_ints(g.get(), "species", s.species.empty() ? std::vector<std::int32_t>(n, 0) : s.species, {n},
-                   "");
-    h5::attr_double(g.get(), "time", s.time);
-    h5::attr_doubles(g.get(), "domain_min", {s.domain_min[0], s.domain_min[1], s.domain_min[2]});
-    h5::attr_doubles(g.get(), "domain_max", {s.domain_max[0], s.domain_max[1], s.domain_max[2]});
-  }
+  detail::write_snapshot_file(path, snaps);
 }
 
 void check_render(const RenderSettings& s) {

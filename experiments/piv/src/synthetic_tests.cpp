@@ -15,7 +15,7 @@ int window_for(double diameter, double density) {
 }
 
 UniformTestResult uniform_test(double diameter, double density, PeakFit fit, int window, int repeats,
-                               std::uint64_t seed, bool mask, int tiles) {
+                               std::uint64_t seed, bool mask, int tiles, ThetaMethod theta) {
   UniformTestResult out;
   out.window = window > 0 ? window : window_for(diameter, density);
   double se = 0.0, sac = 0.0;
@@ -35,6 +35,7 @@ UniformTestResult uniform_test(double diameter, double density, PeakFit fit, int
     ps.window = out.window;
     ps.overlap = 0.0;
     ps.fit = fit;
+    ps.theta = theta;
     ps.dt = 1.0;
     ps.magnification = 1.0;
     ps.mask_background = mask;
@@ -55,7 +56,7 @@ UniformTestResult uniform_test(double diameter, double density, PeakFit fit, int
 }
 
 GaussianTestResult gaussian_test(double sx2, double sy2, double diameter, double density, int window,
-                                 PeakFit fit, int repeats, std::uint64_t seed) {
+                                 PeakFit fit, int repeats, std::uint64_t seed, ThetaMethod theta) {
   GaussianTestResult out;
   double mx = 0, my = 0, tx = 0, ty = 0, se = 0;
   long n = 0, total = 0;
@@ -76,6 +77,7 @@ GaussianTestResult gaussian_test(double sx2, double sy2, double diameter, double
     ps.window = window;
     ps.overlap = 0.0;
     ps.fit = fit;
+    ps.theta = theta;
     ps.dt = 1.0;
     ps.magnification = 1.0;
     const PivField f = analyse_pair(p.a, p.b, ps);

@@ -17,9 +17,10 @@ VerifyResult run_uniform(const VerifyParams& p) {
   const double d = p.number("diameter", 1.0, 30.0);
   const double dens = p.number("density", 1.0, 200.0);
   const PeakFit fit = parse_peak_fit(p.choice("fit", {"lsq", "3point"}));
+  const ThetaMethod theta = parse_theta_method(p.choice("theta", {"conv", "width"}));
   const double tol = p.number("tol_rms_px", 0.0, 1.0);
   const UniformTestResult r = uniform_test(d, dens, fit, int(p.integer("window", 0, 512)), 11,
-                                           std::uint64_t(p.integer("seed", 0, 1000000)));
+                                           std::uint64_t(p.integer("seed", 0, 1000000)), true, 6, theta);
   VerifyResult v;
   v.metrics = {{"rms_error_px", r.rms_error_px},
                {"valid_fraction", r.valid_fraction},
@@ -40,16 +41,21 @@ VerifyResult run_gaussian(const VerifyParams& p) {
   const int window = int(p.integer("window", 16, 512));
   const double tol = p.number("tol_rel", 0.0, 10.0);
   const PeakFit fit = parse_peak_fit(p.choice("fit", {"lsq", "3point"}));
+  const ThetaMethod theta = parse_theta_method(p.choice("theta", {"conv", "width"}));
   const GaussianTestResult r = gaussian_test(sx2, sy2, d, dens, window, fit, int(p.integer("repeats", 1, 20)),
-                                             std::uint64_t(p.integer("seed", 0, 1000000)));
+                                             std::uint64_t(p.integer("seed", 0, 1000000)), theta);
   VerifyResult v;
   v.metrics = {{"sigma_d_x2_px2", r.sigma_d_x2},
                {"sigma_d_y2_px2", r.sigma_d_y2},
                {"theta_rel_error", r.theta_rel_error},
                {"rms_rel_error_per_window", r.rms_rel_error_window},
                {"valid_fraction", r.valid_fraction}};
-  v.reference = {{"true_sigma_x2_px2", r.true_x2}, {"true_sigma_y2_px2", r.true_y2}, {"tol_rel", tol}};
-  v.passed = std::abs(r.theta_rel_error) < tol && r.valid_fraction >= 0.8;
+  const double min_valid = p.number("min_valid", 0.0, 1.0);
+  v.reference = {{"true_sigma_x2_px2", r.true_x2},
+                 {"true_sigma_y2_px2", r.true_y2},
+                 {"tol_rel", tol},
+                 {"min_valid_fraction", min_valid}};
+  v.passed = std::abs(r.theta_rel_error) < tol && r.valid_fraction >= min_valid;
   return v;
 }
 
@@ -192,6 +198,7 @@ VerifyResult run_render(const VerifyParams& p) {
   ps.dt = rs.dt;
   ps.magnification = rs.magnification;
   ps.particle_mass = rp.mass;
+  ps.theta = parse_theta_method(p.choice("theta", {"conv", "width"}));
   const PivField f = analyse_pair(rp.a, rp.b, ps);
   double se = 0, tb_sum = 0, tp_sum = 0;
   int n = 0;
@@ -228,6 +235,7 @@ const VerifyRegistrar kUniform{
                 {"density", "20", "particles per window"},
                 {"window", "0", "window [px] (0: smallest with <= 25% image coverage)"},
                 {"fit", "lsq", "peak fit: lsq or 3point"},
+                {"theta", "conv", "conv: displacement from the convolution fit; width: from the peak fit"},
                 {"seed", "1", "random seed"},
                 {"tol_rms_px", "0.05", "pass if the RMS error is below [px]"}},
                run_uniform}};
@@ -240,9 +248,11 @@ const VerifyRegistrar kGaussian{
                 {"density", "20", "particles per window"},
                 {"window", "64", "window [px]"},
                 {"fit", "lsq", "peak fit"},
+                {"theta", "conv", "displacement variance: conv (convolution fit) or width (eqs. 2.12-2.13)"},
                 {"repeats", "2", "image pairs"},
                 {"seed", "1", "random seed"},
-                {"tol_rel", "0.25", "pass if |relative theta error| is below"}},
+                {"tol_rel", "0.1", "pass if |relative theta error| is below"},
+                {"min_valid", "0.8", "pass only if at least this fraction of windows is valid"}},
                run_gaussian}};
 const VerifyRegistrar kAutocorr{
     "piv_autocorr",
@@ -273,6 +283,7 @@ const VerifyRegistrar kRender{
                {{"window", "64", "window [px]"},
                 {"image_diameter", "0.6", "particle image diameter / particle diameter"},
                 {"seed", "7", "random seed of the test bed"},
+                {"theta", "conv", "displacement variance: conv or width"},
                 {"tol_rms_px", "0.3", "pass if the RMS displacement error is below [px]"},
                 {"tol_theta_rel", "0.5", "pass if |mean theta bias| is below"}},
                run_render}};

@@ -17,6 +17,17 @@ enum class PeakFit {
   kThreePoint,    ///< classic 3-point Gaussian fit per axis (eqs. 2.19-2.27)
 };
 
+/// How the displacement variance sigma_d^2 is obtained from the correlation planes.
+enum class ThetaMethod {
+  kWidth,        ///< sigma_cc^2 - sigma_ac^2 of the fitted peaks (thesis eqs. 2.12-2.13)
+  kConvolution,  ///< fit of R_cc with R_aa convolved with a Gaussian (conv_fit.hpp)
+};
+
+/// Parses "conv" / "width" (InputError otherwise).
+ThetaMethod parse_theta_method(const std::string& name);
+/// "conv" or "width".
+std::string to_string(ThetaMethod method);
+
 /// Parses "lsq" / "3point" (InputError otherwise).
 PeakFit parse_peak_fit(const std::string& name);
 /// "lsq" or "3point".
@@ -30,14 +41,16 @@ enum WindowFlag : std::uint32_t {
   kFlagEmpty = 8u,              ///< too few particle pixels in the window (mask fraction below minimum)
   kFlagNegativeVariance = 16u,  ///< sigma_cc^2 < sigma_ac^2 on an axis: sigma_d^2 < 0 (kept, not clipped)
   kFlagFit1D = 32u,             ///< too few points for the 2D fit: per-axis fits along row/column used
+  kFlagConvFallback = 64u,      ///< convolution fit failed: sigma_d^2 from eqs. 2.12-2.13 instead
   kRejectMask = 15u,            ///< flags that make a vector invalid
 };
 
 /// Settings of a PIV analysis. Lengths in pixels unless stated.
 struct PivSettings {
-  int window = 32;                       ///< interrogation area side N [px]
-  double overlap = 0.5;                  ///< fractional overlap of neighbouring windows [0, 0.9]
-  PeakFit fit = PeakFit::kLeastSquares;  ///< peak interpolation
+  int window = 32;                                ///< interrogation area side N [px]
+  double overlap = 0.5;                           ///< fractional overlap of neighbouring windows [0, 0.9]
+  PeakFit fit = PeakFit::kLeastSquares;           ///< peak interpolation
+  ThetaMethod theta = ThetaMethod::kConvolution;  ///< displacement-variance estimator
   double fit_fraction = 0.5;     ///< least squares uses points above this fraction of the peak (thesis 2.2.3)
   bool local_baseline = true;    ///< least squares: remove the local negative pedestal before the fit
   bool zero_pad = true;          ///< 50% zero border around each window before the FFT (thesis 2.4.4)
@@ -66,7 +79,8 @@ struct WindowResult {
   double dx = 0, dy = 0;  ///< mean displacement [px]
   double sigma_cc_x2 = 0, sigma_cc_y2 = 0, sigma_cc_xy = 0;  ///< cross-correlation peak (co)variance [px^2]
   double sigma_ac_x2 = 0, sigma_ac_y2 = 0;     ///< autocorrelation peak variance [px^2] (mean of both frames)
-  double sigma_d_x2 = 0, sigma_d_y2 = 0;       ///< displacement variance, eqs. 2.12-2.13 [px^2]
+  double sigma_d_x2 = 0, sigma_d_y2 = 0;       ///< displacement variance (ThetaMethod) [px^2]
+  double sigma_d_xy = 0;                       ///< displacement covariance (convolution fit only) [px^2]
   double u = 0, v = 0;                         ///< velocity dx*M/dt, dy*M/dt [m/s]
   double theta_x = 0, theta_y = 0, theta = 0;  ///< granular temperature, eqs. 2.16-2.18 (see docs/piv.md)
   double peak_ratio = 0;                       ///< highest / second highest correlation peak
@@ -83,15 +97,18 @@ struct PeakFitResult {
   double xc = 0, yc = 0;             ///< sub-pixel peak location [px]
   double sx2 = 0, sy2 = 0, sxy = 0;  ///< Gaussian (co)variance [px^2]
   double height = 0;                 ///< correlation value at the integer peak
-  double second = 0;                 ///< highest other local maximum
+  double search_height = 0;          ///< weighted value at the integer peak (see fit_peak)
+  double second = 0;                 ///< highest other local maximum of the weighted values
 };
 
 /// Fits a Gaussian to the highest peak of a correlation plane R (size (2h+1)^2, shift s at index
 /// (s_y+h)*(2h+1) + s_x+h); entries with `usable[i] == 0` are ignored.
 /// With `local_baseline` the least-squares fit removes a negative local pedestal (see docs/piv.md).
+/// With `search_weight` the integer peak and the second peak are searched on r[i] * search_weight[i]
+/// (Planes::overlap_cross: the uncorrected correlation), the fit uses r.
 PeakFitResult fit_peak(const std::vector<double>& r, const std::vector<std::uint8_t>& usable, int h,
                        PeakFit fit, double fit_fraction, bool search_whole_plane = true,
-                       bool local_baseline = false);
+                       bool local_baseline = false, const std::vector<double>* search_weight = nullptr);
 
 /// Reusable FFT correlator for one window size: FFTW plans are created once in the constructor (not
 /// thread safe) and then executed by any number of Workspaces concurrently.
@@ -121,6 +138,7 @@ class Correlator {
     int half = 0;                               ///< shifts -half..half on each axis
     std::vector<double> cross, auto_a, auto_b;  ///< (2 half+1)^2 values, bias corrected when asked
     std::vector<std::uint8_t> usable_cross, usable_a, usable_b;  ///< F_I above the minimum
+    std::vector<double> overlap_cross;  ///< F_I / F_I[0] of the cross plane (1 without bias correction)
   };
   /// Runs the FFT correlations of one window pair into `out`.
   void correlate(Workspace& ws, const std::vector<double>& a, const std::vector<double>& b,

@@ -18,7 +18,8 @@ struct UniformTestResult {
 };
 /// Runs the uniform test for particle image diameter d [px] and density per window.
 UniformTestResult uniform_test(double diameter, double density, PeakFit fit, int window = 0, int repeats = 11,
-                               std::uint64_t seed = 1, bool mask = true, int tiles = 6);
+                               std::uint64_t seed = 1, bool mask = true, int tiles = 6,
+                               ThetaMethod theta = ThetaMethod::kConvolution);
 
 /// Gaussian displacement test: measured versus true displacement variances and theta.
 struct GaussianTestResult {
@@ -30,7 +31,8 @@ struct GaussianTestResult {
 };
 /// Runs the Gaussian test for displacement variances (sx2, sy2) [px^2].
 GaussianTestResult gaussian_test(double sx2, double sy2, double diameter, double density, int window,
-                                 PeakFit fit, int repeats = 2, std::uint64_t seed = 1);
+                                 PeakFit fit, int repeats = 2, std::uint64_t seed = 1,
+                                 ThetaMethod theta = ThetaMethod::kConvolution);
 
 /// Window side used for a (diameter, density) pair: the smallest multiple of 16 (>= 32 px) where the
 /// particle images cover at most 25% of the window.
