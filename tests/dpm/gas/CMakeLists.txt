@@ -4,3 +4,5 @@ mlfb_add_gtest(test_dpm_gas_unit SOURCES test_gas_unit.cpp
                LIBS mlfb_dpm_gas mlfb_dem mlfb_flow mlfb_closures mlfb_core LABELS unit)
 mlfb_add_gtest(test_dpm_gas_verify SOURCES test_gas_verify.cpp LIBS mlfb_core WHOLE mlfb_dpm_gas
                LABELS verification TIMEOUT 900)
+mlfb_add_gtest(test_dpm_gas_bed SOURCES test_gas_bed.cpp LIBS mlfb_dpm_gas mlfb_dem mlfb_core
+               LABELS verification TIMEOUT 900)

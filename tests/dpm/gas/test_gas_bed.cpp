@@ -1,0 +1,77 @@
+// A small fluidised bed, two-way coupled: once fluidised, the gas carries the bed. Checked by the
+// momentum balance of the particles (time-averaged vertical fluid force = weight) and of the gas
+// (pressure drop over the bed, extrapolated to the distributor, minus the gas head = bed weight per
+// area). Both are conservation laws of the coupled system; neither holds if the reaction of the drag
+// or the pressure-gradient force is lost or double counted.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <iostream>
+#include <numbers>
+
+#include "mlfb/dpm/coupled.hpp"
+
+namespace {
+
+using namespace mlfb::dpm;
+
+TEST(DpmGasBed, FluidisedBedCarriesItsWeight) {
+  const double W = 0.04, H = 0.12, D = 0.006, d = 2e-3, rho_p = 2526.0;
+  Species sp{"glass_2mm", d, rho_p};
+  DemConfig cfg;
+  cfg.species = {sp};
+  ContactParams pp{2000.0, 0.9, 0.33, 0.1};
+  ContactParams pw{2000.0, 0.9, 1.0, 0.0};  // frictionless walls: they carry no weight
+  cfg.pair = {pp};
+  cfg.domain_min = {0.0, 0.0, 0.0};
+  cfg.domain_max = {W, H, D};
+  const char* names[6] = {"x_low", "x_high", "distributor", "top", "z_low", "z_high"};
+  for (int f = 0; f < 6; ++f) {
+    Wall w;
+    w.name = names[f];
+    const auto ax = static_cast<std::size_t>(f / 2);
+    w.normal = {0.0, 0.0, 0.0};
+    w.normal[ax] = (f % 2 == 0) ? 1.0 : -1.0;
+    w.point = {0.0, 0.0, 0.0};
+    w.point[ax] = (f % 2 == 0) ? 0.0 : cfg.domain_max[ax];
+    w.params = {pw};
+    cfg.walls.push_back(w);
+  }
+  const std::size_t n = 900;
+  Particles parts = fill_random({sp}, {n}, {0.0, 0.0, 0.0}, {W, 0.06, D}, 5);
+  GasSpec gas;
+  gas.nx = 8;
+  gas.ny = 24;
+  gas.dt_flow = 1e-4;
+  gas.u_background = 1.6;  // about 1.5 u_mf of 2 mm glass beads
+  CfdDem sim(gas, make_dem_for_flow(cfg, parts, gas.dt_flow));
+  const double g = 9.81;
+  const double vp = std::numbers::pi * d * d * d / 6.0;
+  const double weight = static_cast<double>(n) * vp * rho_p * g;
+  double fy = 0.0, dp0 = 0.0;
+  long samples = 0;
+  for (int s = 0; s < 4000; ++s) {
+    sim.step();
+    if (s < 2000) continue;  // 0.2 s to fluidise, 0.2 s averaged
+    double f = 0.0;
+    for (double x : sim.dem().particles().f_ext[1]) f += x;
+    fy += f;
+    const auto prof = sim.mean_pressure_profile();
+    // linear extrapolation of the row means to the distributor (half a cell below row 0)
+    const double p0 = prof[0] + 0.5 * (prof[0] - prof[1]);
+    // minus the hydrostatic head of the gas column itself (rho_g g H)
+    const double rho_g = sim.flow().rho()[sim.flow().index(1, 1)];
+    dp0 += p0 - gas.p_top - rho_g * g * H;
+    ++samples;
+  }
+  fy /= static_cast<double>(samples);
+  dp0 /= static_cast<double>(samples);
+  const double dp_weight = static_cast<double>(n) * vp * (rho_p - 1.2) * g / (W * D);
+  std::cout << "fluid force / weight = " << fy / weight << ", dp / (bed weight / area) = " << dp0 / dp_weight
+            << " (dp " << dp0 << " Pa, weight/area " << dp_weight << " Pa)\n";
+  // a bubbling bed: the time average over 0.2 s scatters by a few per cent
+  EXPECT_NEAR(fy / weight, 1.0, 0.05);
+  EXPECT_NEAR(dp0 / dp_weight, 1.0, 0.05);
+}
+
+}  // namespace
