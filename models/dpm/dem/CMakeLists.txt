@@ -1,6 +1,5 @@
 # libmlfb_dem: the soft-sphere DEM of the DPM (particles, linear spring-dashpot contacts of thesis
 # Table 3.1, walls, neighbour lists, integrator) and its verification cases.
-find_package(OpenMP REQUIRED)
 mlfb_add_library(mlfb_dem
   SOURCES
     src/particles.cpp

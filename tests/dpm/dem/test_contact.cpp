@@ -66,7 +66,7 @@ TEST(DpmContact, BadParametersAreRefused) {
 // Rebound ratio to 1e-3 and contact duration to 1% over e in [0.5, 1], particle-particle and -wall.
 TEST(DpmNormalImpact, ReboundEqualsRestitutionAndContactTimeFormula) {
   for (const bool wall : {false, true})
-    for (const double e : {0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 1.0}) {
+    for (const double e : {0.5, 0.55, 0.6, 0.65, 0.7, 0.75, 0.8, 0.85, 0.9, 0.95, 1.0}) {
       NormalImpactSetup s;
       s.e = e;
       s.wall = wall;
@@ -77,12 +77,12 @@ TEST(DpmNormalImpact, ReboundEqualsRestitutionAndContactTimeFormula) {
 }
 
 TEST(DpmNormalImpact, ErrorShrinksWithTimeStep) {
-  // Convergence: the rebound error at dt = t_c / 10 exceeds the one at t_c / 500.
+  // Convergence: the rebound error at dt = t_c / 10 exceeds the one at t_c / 1000.
   NormalImpactSetup s;
   s.e = 0.7;
   s.dt_ratio = 0.1;
   const double coarse = std::fabs(normal_impact(s).e_measured - s.e);
-  s.dt_ratio = 0.002;
+  s.dt_ratio = 0.001;
   const double fine = std::fabs(normal_impact(s).e_measured - s.e);
   EXPECT_LT(fine, coarse);
   EXPECT_LT(fine, 1e-3);

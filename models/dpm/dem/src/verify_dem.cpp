@@ -288,7 +288,7 @@ const VerifyRegistrar kNormal{
         "duration = Table 3.1 t_contact,n to 1%",
         {{"e", "0.9", "coefficient of normal restitution, tested in [0.5, 1]"},
          {"target", "particle", "particle | wall"},
-         {"dt_ratio", "0.002", "time step / contact time"},
+         {"dt_ratio", "0.001", "time step / contact time"},
          {"k_n", "10000", "normal stiffness [N/m] (2.5 mm glass beads)"},
          {"v", "1", "approach speed [m/s]"}},
         run_normal}};

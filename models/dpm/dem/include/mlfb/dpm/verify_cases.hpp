@@ -16,7 +16,7 @@ struct NormalImpactSetup {
   double density = 2526.0;   ///< [kg/m3] glass
   double k_n = 1e4;          ///< [N/m]
   double v = 1.0;            ///< [m/s] approach speed (relative)
-  double dt_ratio = 0.002;   ///< dt / t_contact (rebound error ~ dt / t_c from the dashpot jump at contact)
+  double dt_ratio = 0.001;   ///< dt / t_contact (rebound error ~ dt / t_c from the dashpot jump at contact)
 };
 /// What the normal impact measured.
 struct NormalImpactResult {
