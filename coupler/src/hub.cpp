@@ -169,14 +169,15 @@ void Hub::dispatch_locked() {
     m.header["seed"] = job->seed;
     m.header["time_limit_s"] = job->request.policy.time_limit_s;
     m.header["attempt"] = job->attempt;
-    // Not flushed on its own: after a crash a dispatch without result is simply dispatched again.
-    journal_.append({{"event", "dispatch"},
-                     {"key", job->key},
-                     {"stage", job->request.stage},
-                     {"label", job->request.label},
-                     {"attempt", job->attempt},
-                     {"worker", rank}},
-                    /*durable=*/false);
+    // Written by the writer thread, not flushed on its own: the MPI thread never waits for the disk,
+    // and after a crash a dispatch without a result is simply dispatched again.
+    dispatch_records_.push_back({{"event", "dispatch"},
+                                 {"key", job->key},
+                                 {"stage", job->request.stage},
+                                 {"label", job->request.label},
+                                 {"attempt", job->attempt},
+                                 {"worker", rank}});
+    writer_cv_.notify_one();
     send(m, rank);
     ++stats_.dispatched;
     w.busy = true;
@@ -200,16 +201,18 @@ void Hub::handle_result_locked(Worker& w, Message m) {
 void Hub::writer_loop() {
   std::unique_lock lock(mutex_);
   while (true) {
-    writer_cv_.wait(lock, [&] { return writer_quit_ || !arrived_.empty(); });
-    if (arrived_.empty()) return;  // asked to quit and nothing left
+    writer_cv_.wait(lock, [&] { return writer_quit_ || !arrived_.empty() || !dispatch_records_.empty(); });
+    if (arrived_.empty() && dispatch_records_.empty()) return;  // asked to quit and nothing left
     std::deque<Arrived> group;
     group.swap(arrived_);
+    std::vector<Json> records;
+    records.swap(dispatch_records_);
     writing_ = true;
     lock.unlock();
     // Group commit: cache entries of the successful results (one fdatasync), then the journal records
-    // of all of them (one fsync). A journaled result is therefore always in the cache.
+    // of all of them (one fsync). A journaled result is therefore always in the cache. Dispatch records
+    // go first; alone they are only written.
     std::vector<std::pair<std::string, Json>> entries;
-    std::vector<Json> records;
     for (const auto& a : group) {
       const Job& job = *a.job;
       const Json& h = a.message.header;
@@ -247,7 +250,7 @@ void Hub::writer_loop() {
     std::string error;
     try {
       cache_.put_batch(entries);
-      journal_.append_batch(std::move(records));
+      journal_.append_batch(std::move(records), /*durable=*/!group.empty());
     } catch (const std::exception& e) {
       error = e.what();
     }
@@ -443,7 +446,7 @@ void Hub::serve(const Role& role, const std::function<void(Hub&)>& body) {
     write_status_locked(t);
     bool any_busy = false;
     for (const auto& [r, w] : workers_) any_busy = any_busy || (w.busy && !w.lost);
-    if (finished && !any_busy && arrived_.empty() && !writing_) break;
+    if (finished && !any_busy && arrived_.empty() && dispatch_records_.empty() && !writing_) break;
     if (activity) {
       idle_passes = 0;
       wait = kMinWait;

@@ -63,18 +63,22 @@ Journal::~Journal() {
 }
 
 void Journal::append(Json record, bool durable) {
-  std::lock_guard lock(mutex_);
-  Json line;
-  line["seq"] = ++seq_;
-  for (auto& [k, v] : record.items()) line[k] = std::move(v);
-  const std::string text = line.dump() + "\n";
-  write_all(fd_, text, "journal");
+  {
+    std::lock_guard lock(mutex_);
+    Json line;
+    line["seq"] = ++seq_;
+    for (auto& [k, v] : record.items()) line[k] = std::move(v);
+    const std::string text = line.dump() + "\n";
+    write_all(fd_, text, "journal");
+  }
+  // Flushed outside the lock: other threads keep appending (their records are flushed by this fsync
+  // or the next one) instead of waiting for the disk.
   if (durable) ::fsync(fd_);
 }
 
-void Journal::append_batch(std::vector<Json> records) {
+void Journal::append_batch(std::vector<Json> records, bool durable) {
   if (records.empty()) return;
-  std::lock_guard lock(mutex_);
+  std::unique_lock lock(mutex_);
   std::string text;
   for (auto& record : records) {
     Json line;
@@ -83,7 +87,8 @@ void Journal::append_batch(std::vector<Json> records) {
     text += line.dump() + "\n";
   }
   write_all(fd_, text, "journal");  // one write: a kill leaves at most the last line torn
-  ::fsync(fd_);
+  lock.unlock();
+  if (durable) ::fsync(fd_);
 }
 
 std::vector<Json> Journal::read(const fs::path& file) {
@@ -194,7 +199,7 @@ void ResultCache::put_batch(const std::vector<std::pair<std::string, Json>>& ent
   if (entries.empty()) return;
   std::string out;
   std::vector<std::pair<std::string, std::pair<std::uint64_t, std::uint64_t>>> added;
-  std::lock_guard lock(mutex_);
+  std::unique_lock lock(mutex_);
   std::uint64_t off = end_;
   for (const auto& [key, value] : entries) {
     const std::vector<std::uint8_t> body = Json::to_cbor(value);
@@ -219,9 +224,13 @@ void ResultCache::put_batch(const std::vector<std::pair<std::string, Json>>& ent
     }
     done += static_cast<std::size_t>(n);
   }
+  end_ = off;
+  // Flushed outside the lock (get() is not held up by the disk); the entries are indexed, and so
+  // served, only once they are on disk.
+  lock.unlock();
   if (::fdatasync(fd_) != 0)
     throw std::runtime_error(fmt::format("cannot flush result cache '{}'", (dir_ / "results.pack").string()));
-  end_ = off;
+  lock.lock();
   for (auto& [k, loc] : added) index_[k] = loc;
 }
 

@@ -136,10 +136,11 @@ class Hub {
 
   mutable std::mutex mutex_;
   std::condition_variable done_cv_;
-  std::condition_variable wake_cv_;    ///< wakes the MPI thread (new tasks, results made durable)
-  std::condition_variable writer_cv_;  ///< wakes the writer thread
-  std::deque<Arrived> arrived_;        ///< results not yet durable
-  bool writing_ = false;               ///< the writer holds results it is making durable
+  std::condition_variable wake_cv_;     ///< wakes the MPI thread (new tasks, results made durable)
+  std::condition_variable writer_cv_;   ///< wakes the writer thread
+  std::deque<Arrived> arrived_;         ///< results not yet durable
+  std::vector<Json> dispatch_records_;  ///< dispatch journal records not yet written
+  bool writing_ = false;                ///< the writer holds results it is making durable
   bool writer_quit_ = false;
   std::map<std::string, std::deque<std::shared_ptr<Job>>> queues_;  ///< by model
   std::map<std::string, std::shared_ptr<Job>> inflight_;            ///< by key

@@ -27,8 +27,8 @@ class Journal {
   /// Appends one record (thread-safe). `durable = false` only writes it (the next durable append
   /// flushes it too): for records that nothing relies on after a crash (dispatch).
   void append(Json record, bool durable = true);
-  /// Appends several records with one fsync (group commit).
-  void append_batch(std::vector<Json> records);
+  /// Appends several records with one write and (durable) one fsync: group commit.
+  void append_batch(std::vector<Json> records, bool durable = true);
 
   /// Every complete record of a journal file (an absent file gives none).
   static std::vector<Json> read(const std::filesystem::path& file);
