@@ -193,13 +193,9 @@ Particles lattice_fill(const Setup& u, const Scene& st, const Vec3& lo, const Ve
              where, a, d_max);
   MLFB_CHECK(2.0 * jitter <= a - d_max, "{}: key 'stage.jitter' = {} m: would overlap; allowed [0, {}] m",
              where, jitter, 0.5 * (a - d_max));
-  const double r = 0.5 * d_max;
+  // Sites at lo + a/2 + a i: every particle at least (a - d)/2 from the region's faces and neighbours.
   std::array<int, 3> n{};
-  for (int d = 0; d < 3; ++d) {
-    const auto dd = static_cast<std::size_t>(d);
-    n[dd] = static_cast<int>(std::floor((hi[dd] - lo[dd] - 2.0 * r) / a + 1e-9)) + 1;
-    if (hi[dd] - lo[dd] < 2.0 * r) n[dd] = 0;
-  }
+  for (std::size_t d = 0; d < 3; ++d) n[d] = static_cast<int>(std::floor((hi[d] - lo[d]) / a + 1e-9));
   const std::int64_t total = std::accumulate(counts.begin(), counts.end(), std::int64_t{0});
   const std::int64_t sites = static_cast<std::int64_t>(n[0]) * n[1] * n[2];
   MLFB_CHECK(total <= sites,
@@ -217,7 +213,7 @@ Particles lattice_fill(const Setup& u, const Scene& st, const Vec3& lo, const Ve
     for (int k = 0; k < n[2] && placed < total; ++k)
       for (int i = 0; i < n[0] && placed < total; ++i, ++placed) {
         const int sp = kinds[static_cast<std::size_t>(placed)];
-        Vec3 x{lo[0] + r + a * i, lo[1] + r + a * j, lo[2] + r + a * k};
+        Vec3 x{lo[0] + a * (i + 0.5), lo[1] + a * (j + 0.5), lo[2] + a * (k + 0.5)};
         if (jitter > 0.0)
           for (auto& c : x) c += jitter * uni(rng);
         p.add(u.species[static_cast<std::size_t>(sp)], sp, x);
@@ -547,16 +543,25 @@ Json simulate(const Scene& scene, const SimulationIo& io) {
   const auto wall_start = std::chrono::steady_clock::now();
   const std::string src = scene.source_name();
   Setup setup = make_setup(scene);
-  RngStreams local_rng(static_cast<std::uint64_t>(scene.integer("seed")));
-  RngStreams& rng = io.ctx ? io.ctx->rng() : local_rng;
-  Particles particles = make_particles(setup, scene, rng);
+  // The fills draw from their own streams (seed, "fill/K"), not from the run's RngStreams, so that a
+  // restart (which rebuilds the set-up before loading the state) leaves the run's streams untouched.
+  RngStreams fill_rng(static_cast<std::uint64_t>(scene.integer("seed")));
+  Particles particles = make_particles(setup, scene, fill_rng);
   const std::size_t n_particles = particles.size();
 
   std::optional<Dem> dem;
   try {
+    if (setup.dem.dt == 0.0) {
+      // The DEM step: the largest dt_flow / n (n whole) within contact_time_ratio * t_contact, so that
+      // the flow step holds a whole number of DEM sub-steps.
+      const Dem probe(setup.dem, particles);
+      const double limit = setup.dem.contact_time_ratio * probe.contact_time();
+      const double n_sub = std::ceil(setup.gas.dt_flow / limit * (1.0 - 1e-12));
+      setup.dem.dt = setup.gas.dt_flow / n_sub;
+    }
     dem.emplace(setup.dem, std::move(particles));
   } catch (const InputError& e) {
-    const std::string key = setup.dem.dt > 0.0 ? "dem.dt" : "dem.contact_time_ratio";
+    const std::string key = scene.real("dem.dt") > 0.0 ? "dem.dt" : "dem.contact_time_ratio";
     throw InputError(
         fmt::format("{}: DEM set-up (keys {}, contact.*, wall.*, [[stage]] fill): {}", src, key, e.what()));
   }
@@ -655,6 +660,7 @@ Json simulate(const Scene& scene, const SimulationIo& io) {
   const std::int64_t snap_every = scene.integer("output.snapshot_interval");
   const std::int64_t plot_every = scene.integer("output.plot_interval");
   const std::int64_t cp_every = scene.integer("output.checkpoint_interval");
+  const std::int64_t stop_after = scene.integer("output.stop_after"), first_step = step;
   const double max_wall = io.time_limit_s > 0.0 ? io.time_limit_s : scene.real("output.max_wall_time");
 
   auto write_plots = [&]() {
@@ -673,7 +679,7 @@ Json simulate(const Scene& scene, const SimulationIo& io) {
   if (io.ctx) progress.emplace(io.ctx->progress("mlfb-dpm", total_time, "s", done_before + stage_step * dt));
   Checkpoint last_good = make_checkpoint();
   double last_good_time = model.time();
-  bool stopped_by_wall = false;
+  bool stopped_early = false;
 
   while (stage < setup.stages.size()) {
     const StageSpec& st = setup.stages[stage];
@@ -739,10 +745,14 @@ Json simulate(const Scene& scene, const SimulationIo& io) {
     if (progress) progress->update(done);
     if (io.progress) io.progress(done / total_time);
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+    if (stop_after > 0 && step - first_step >= stop_after && !finished) {
+      stopped_early = true;
+      break;
+    }
     if (max_wall > 0.0 && wall > max_wall && !finished) {
       if (io.time_limit_s > 0.0)
         throw TimeLimitError(fmt::format("time limit {} s reached at t = {} s", max_wall, model.time()));
-      stopped_by_wall = true;
+      stopped_early = true;
       break;
     }
   }
@@ -771,7 +781,7 @@ Json simulate(const Scene& scene, const SimulationIo& io) {
   o["time"] = model.time();
   o["outer_steps"] = step;
   o["dem_steps"] = model.dem().stats().steps;
-  o["completed"] = !stopped_by_wall;
+  o["completed"] = !stopped_early;
   o["wall_time_s"] = wall;
   o["particle_steps_per_s"] =
       static_cast<double>(model.dem().stats().steps) * static_cast<double>(n_particles) / wall;

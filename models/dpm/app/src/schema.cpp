@@ -112,7 +112,10 @@ Schema dpm_schema() {
       .integers("output.cells", std::vector<std::int64_t>{0, 0}, 0, 4096, 2, 2,
                 "observation grid for porosity/theta without gas (0, 0: gas.cells)")
       .real("output.max_wall_time", "s", 0.0, 0.0, 1e9,
-            "stop with a checkpoint after this wall time (0: none)");
+            "stop with a checkpoint after this wall time (0: none)")
+      .integer("output.stop_after", 0, 0, 1000000000,
+               "stop with a checkpoint after this many outer steps of this run (0: run to the end; for batch "
+               "jobs split into restarts)");
   return s;
 }
 
