@@ -57,11 +57,14 @@ TEST(DpmGasBed, FluidisedBedCarriesItsWeight) {
     for (double x : sim.dem().particles().f_ext[1]) f += x;
     fy += f;
     const auto prof = sim.mean_pressure_profile();
-    // linear extrapolation of the row means to the distributor (half a cell below row 0)
+    // linear extrapolation of the row means to the distributor (half a cell below row 0), minus the
+    // hydrostatic head of the gas column itself (rho_g g H)
     const double p0 = prof[0] + 0.5 * (prof[0] - prof[1]);
-    // minus the hydrostatic head of the gas column itself (rho_g g H)
     const double rho_g = sim.flow().rho()[sim.flow().index(1, 1)];
-    dp0 += p0 - gas.p_top - rho_g * g * H;
+    const double dp_here = p0 - gas.p_top - rho_g * g * H;
+    // bed_pressure_drop() is this with the row-mean gas density
+    EXPECT_NEAR(sim.bed_pressure_drop(), dp_here, 1e-6 * std::abs(dp_here) + 1e-3);
+    dp0 += dp_here;
     ++samples;
   }
   fy /= static_cast<double>(samples);

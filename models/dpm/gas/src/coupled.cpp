@@ -509,6 +509,16 @@ double CfdDem::pressure_drop() const {
   return mean_pressure_profile().front() - impl_->spec.p_top;
 }
 
+double CfdDem::bed_pressure_drop() const {
+  const Impl& m = *impl_;
+  const auto prof = mean_pressure_profile();
+  const double p0 = prof[0] + 0.5 * (prof[0] - prof[1]);
+  double rho = 0.0;
+  for (int I = 1; I <= m.spec.nx; ++I) rho += m.flow->rho()[m.fidx(I, 1)] / m.spec.nx;
+  const double g = std::abs(m.dem.config().gravity[1]);
+  return p0 - m.spec.p_top - rho * g * m.spec.height;
+}
+
 std::vector<double> CfdDem::inflow_profile() const {
   return impl_->inflow_last;
 }

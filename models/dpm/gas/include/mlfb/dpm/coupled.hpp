@@ -116,6 +116,11 @@ class CfdDem {
   /// Area-averaged pressure just above the distributor minus at the top of the bed domain [Pa]:
   /// mean over the bottom row of gas cells (centres dy/2 above the distributor) minus p_top.
   double pressure_drop() const;
+  /// Pressure drop carried by the particles [Pa]: the row means extrapolated linearly to the
+  /// distributor (half a cell below the bottom row), minus p_top, minus the hydrostatic head of the gas
+  /// column (rho_g |g_y| height, rho_g of the bottom row). Equals the bed weight per area (minus
+  /// buoyancy) in a fluidised bed; the quantity for the u_mf pressure-drop plateau.
+  double bed_pressure_drop() const;
   /// Area-averaged absolute pressure of each row of gas cells, bottom to top [Pa].
   std::vector<double> mean_pressure_profile() const;
   /// Superficial inflow velocity of each bottom cell in the last step [m/s].
