@@ -2,6 +2,7 @@
 // correlation baseline, and a whole 1024 x 1024 pair with 1 and 2 OpenMP threads.
 #include <benchmark/benchmark.h>
 
+#include "mlfb/piv/conv_fit.hpp"
 #include "mlfb/piv/correlate.hpp"
 #include "mlfb/piv/synth.hpp"
 
@@ -58,6 +59,37 @@ void BM_WindowFFT(benchmark::State& st) {
 }
 BENCHMARK(BM_WindowFFT)->Arg(32)->Arg(64)->Arg(128)->Unit(benchmark::kMicrosecond);
 
+// The convolution fit of one window's planes (after BM_WindowFFT's work), started from the peak fits.
+void BM_ConvFit(benchmark::State& st) {
+  const int n = int(st.range(0));
+  const WindowData w = make_window(n);
+  const Correlator c(n, true);
+  auto ws = c.workspace();
+  Correlator::Planes p;
+  c.correlate(*ws, w.a, w.b, nullptr, nullptr, true, 0.25, p);
+  const PeakFitResult pc =
+      fit_peak(p.cross, p.usable_cross, p.half, PeakFit::kLeastSquares, 0.5, true, true, &p.overlap_cross);
+  const PeakFitResult pa = fit_peak(p.auto_a, p.usable_a, p.half, PeakFit::kLeastSquares, 0.5, false, true);
+  const ConvolutionFit fitter(p.half);
+  auto cws = fitter.workspace();
+  ConvFitStart start;
+  start.xc = pc.xc;
+  start.yc = pc.yc;
+  start.sx2 = pc.sx2 - pa.sx2;
+  start.sy2 = pc.sy2 - pa.sy2;
+  start.sac_x2 = pa.sx2;
+  start.sac_y2 = pa.sy2;
+  int evaluations = 0;
+  for (auto _ : st) {
+    const ConvFitResult r = fitter.fit(*cws, p.cross, p.usable_cross, p.auto_a, p.usable_a, start);
+    evaluations = r.evaluations;
+    benchmark::DoNotOptimize(r);
+  }
+  st.counters["model_evaluations"] = evaluations;
+  st.counters["windows_per_s"] = benchmark::Counter(double(st.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_ConvFit)->Arg(32)->Arg(64)->Unit(benchmark::kMicrosecond);
+
 // Baseline: the same planes by the direct sum of eq. 2.3 (shifts up to N/2), and the same fits.
 void BM_WindowDirect(benchmark::State& st) {
   const int n = int(st.range(0));
@@ -92,6 +124,7 @@ void BM_Pair1024(benchmark::State& st) {
   ps.dt = 1;
   ps.magnification = 1;
   ps.threads = int(st.range(0));
+  ps.theta = st.range(1) != 0 ? ThetaMethod::kConvolution : ThetaMethod::kWidth;
   long windows = 0;
   for (auto _ : st) {
     const PivField f = analyse_pair(p.a, p.b, ps);
@@ -99,7 +132,14 @@ void BM_Pair1024(benchmark::State& st) {
   }
   st.counters["windows_per_s"] = benchmark::Counter(double(windows), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_Pair1024)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+// Args: threads, theta method (0: width, eqs. 2.12-2.13, the baseline; 1: convolution fit).
+BENCHMARK(BM_Pair1024)
+    ->Args({1, 0})
+    ->Args({1, 1})
+    ->Args({2, 0})
+    ->Args({2, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 

@@ -35,9 +35,9 @@ TEST(PivVerify, GaussianTheta) {
 }
 // Dense images (d_t 6 px, 50 per 64 px window, coverage 35%): the exclusion hole of non-overlapping
 // images biases the width method (eqs. 2.12-2.13) by about -60%; the convolution fit uses the measured
-// autocorrelation with its hole and stays within 10% of the particles' own variances (128 windows, per-window
-// RMS ~25%, so the standard error of the mean is ~2%; the rest of the 10% is the residual bias measured over
-// the synthetic grid, docs/piv.md).
+// autocorrelation with its hole (measured +4.6%). Tolerance 15% (piv_gaussian's default): 128 windows with
+// a per-window RMS error of ~25% give a standard error of ~2.5%, and the residual bias over the
+// small-variance part of the synthetic grid is +4..+9% (docs/piv.md).
 TEST(PivVerify, GaussianThetaDenseConvolution) {
   expect_pass("piv_gaussian", {{"sigma_x2", "1"}, {"sigma_y2", "1"}, {"diameter", "6"}, {"density", "50"}});
 }
@@ -48,7 +48,8 @@ TEST(PivVerify, GaussianThetaDenseWidthMethodFails) {
   EXPECT_LT(r["metrics"]["theta_rel_error"].get<double>(), -0.3) << r.dump(2);
 }
 // Sparse, anisotropic and wide in one direction (Figure 2.9's band): the width method is off by more than
-// 10% there, the convolution fit within it. Wide peaks have low peak ratios: 50% valid windows required.
+// 10% there (measured +74%), the convolution fit within the tolerance (measured +1.8%). Wide peaks have low
+// peak ratios: 50% valid windows required.
 TEST(PivVerify, GaussianThetaAnisotropic) {
   expect_pass("piv_gaussian", {{"sigma_x2", "10"}, {"sigma_y2", "0.5"}, {"min_valid", "0.5"}});
   const mlfb::Json w = mlfb::run_verify_case(

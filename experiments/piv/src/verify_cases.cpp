@@ -251,7 +251,7 @@ const VerifyRegistrar kGaussian{
                 {"theta", "conv", "displacement variance: conv (convolution fit) or width (eqs. 2.12-2.13)"},
                 {"repeats", "2", "image pairs"},
                 {"seed", "1", "random seed"},
-                {"tol_rel", "0.1", "pass if |relative theta error| is below"},
+                {"tol_rel", "0.15", "pass if |relative theta error| is below"},
                 {"min_valid", "0.8", "pass only if at least this fraction of windows is valid"}},
                run_gaussian}};
 const VerifyRegistrar kAutocorr{
