@@ -1,7 +1,7 @@
 # libmlfb_closuredb: the closure database (one HDF5 file of tables and fitted forms with uncertainty,
 # validity domain and lineage), weighted least-squares fitting with covariance, reproducible builds from
 # a recipe, and the `mlfb closures build|verify|show|export` commands.
-set(MLFB_CLOSUREDB_LIBS mlfb_core mlfb_hdf5 Eigen3::Eigen tomlplusplus::tomlplusplus fmt::fmt
+set(MLFB_CLOSUREDB_LIBS mlfb_core Eigen3::Eigen tomlplusplus::tomlplusplus fmt::fmt
                         nlohmann_json::nlohmann_json CLI11::CLI11)
 if(TARGET mlfb_closures)
   list(APPEND MLFB_CLOSUREDB_LIBS mlfb_closures)
@@ -13,7 +13,6 @@ mlfb_add_library(mlfb_closuredb
     src/database.cpp
     src/fit.cpp
     src/forms.cpp
-    src/h5.cpp
     src/lock.cpp
     src/record.cpp
     src/recipe.cpp

@@ -1,8 +1,5 @@
 #include "mlfb/closuredb/database.hpp"
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <cmath>
 
@@ -269,31 +266,12 @@ void Writer::remove(const std::string& name) {
   std::erase_if(records_, [&](const auto& kv) { return kv.first.first == name; });
 }
 
-namespace {
-
-void fsync_path(const std::filesystem::path& p, int flags) {
-  const int fd = ::open(p.c_str(), flags | O_CLOEXEC);
-  MLFB_CHECK(fd >= 0, "cannot open {} to sync it to disk", p.string());
-  const int rc = ::fsync(fd);
-  ::close(fd);
-  MLFB_CHECK(rc == 0, "cannot sync {} to disk", p.string());
-}
-
-}  // namespace
-
 void Writer::commit() {
   std::vector<ClosureRecord> all;
   for (const auto& [key, r] : records_) all.push_back(r);
-  std::filesystem::path tmp = path_;
-  tmp += ".tmp";
-  write_records(tmp, all);
-  fsync_path(tmp, O_RDONLY);
-  std::error_code ec;
-  std::filesystem::rename(tmp, path_, ec);
-  MLFB_CHECK(!ec, "cannot replace closure database {} by {}: {}", path_.string(), tmp.string(), ec.message());
-  const std::filesystem::path dir =
-      path_.has_parent_path() ? path_.parent_path() : std::filesystem::path(".");
-  fsync_path(dir, O_RDONLY | O_DIRECTORY);
+  // write_records goes through core's h5::File: a temporary next to the database, fsynced and renamed
+  // over it, then the directory fsynced (rundir.hpp), so an interrupted commit leaves the old file.
+  write_records(path_, all);
 }
 
 // ---------------------------------------------------------------------------------------------------

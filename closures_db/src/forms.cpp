@@ -2,7 +2,6 @@
 // the physical laws. They are empirical fitting forms, not physics: a fitted closure names one of them
 // (or any physical law) and fixes its coefficients to the fitted parameters.
 #include <cmath>
-#include <limits>
 
 #include "mlfb/closures/law.hpp"
 
@@ -10,11 +9,10 @@ namespace mlfb::closuredb {
 namespace {
 
 using closures::ClosureLaw;
+using closures::kInf;
+using closures::kRequired;
 using closures::LawInput;
 using closures::LawRegistrar;
-
-constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr double kRequired = std::numeric_limits<double>::quiet_NaN();
 
 // y = a x^b (e.g. the Richardson-Zaki hindered-settling law u = u_t eps_f^n, Richardson & Zaki 1954,
 // Trans. Inst. Chem. Eng. 32, 35, with a = u_t, b = n, x = eps_f).

@@ -8,56 +8,56 @@
 #include <cstdlib>
 #include <filesystem>
 
-#include "h5.hpp"
+#include <fmt/format.h>
+
 #include "mlfb/closuredb/database.hpp"
+#include "mlfb/core/error.hpp"
+#include "mlfb/core/h5.hpp"
 
 namespace mlfb::closuredb {
 namespace {
 
 constexpr const char* kFormat = "mlfb-closuredb";
-constexpr long kFormatVersion = 1;
+constexpr std::int64_t kFormatVersion = 1;
 
-void write_record(hid_t closures, const ClosureRecord& r) {
-  h5::Handle named =
-      h5::exists(closures, r.name) ? h5::open_group(closures, r.name) : h5::create_group(closures, r.name);
-  h5::Handle g = h5::create_group(named.id(), fmt::format("v{}", r.version));
-  const hid_t id = g.id();
-  h5::write_attr(id, "kind", std::string(kind_name(r.kind)));
-  h5::write_attr(id, "doc", r.doc);
-  h5::write_attr(id, "unit", r.unit);
-  h5::write_attr(id, "law", r.law);
-  h5::write_attr(id, "code_version", r.lineage.code_version);
-  h5::write_attr(id, "campaign", r.lineage.campaign);
-  h5::write_attr(id, "content_sha256", r.content_sha256);
-  h5::write_attr(id, "lineage_sha256", r.lineage_sha256);
-  h5::write_attr(id, "fit_weighting", r.fit.weighting);
-  h5::write_attr(id, "fit_n_points", r.fit.n_points);
-  h5::write_attr(id, "fit_dof", r.fit.dof);
-  h5::write_attr(id, "fit_chi2", r.fit.chi2);
-  h5::write_attr(id, "fit_reduced_chi2", r.fit.reduced_chi2);
-  h5::write_attr(id, "fit_r2", r.fit.r2);
-  h5::write_attr(id, "fit_p_value", r.fit.p_value);
+void write_record(h5::Node& closures, const ClosureRecord& r) {
+  h5::Node g = closures.group(fmt::format("{}/v{}", r.name, r.version));
+  g.set_attr(".", "kind", kind_name(r.kind));
+  g.set_attr(".", "doc", r.doc);
+  g.set_attr(".", "unit", r.unit);
+  g.set_attr(".", "law", r.law);
+  g.set_attr(".", "code_version", r.lineage.code_version);
+  g.set_attr(".", "campaign", r.lineage.campaign);
+  g.set_attr(".", "content_sha256", r.content_sha256);
+  g.set_attr(".", "lineage_sha256", r.lineage_sha256);
+  g.set_attr(".", "fit_weighting", r.fit.weighting);
+  g.set_attr(".", "fit_n_points", static_cast<std::int64_t>(r.fit.n_points));
+  g.set_attr(".", "fit_dof", static_cast<std::int64_t>(r.fit.dof));
+  g.set_attr(".", "fit_chi2", r.fit.chi2);
+  g.set_attr(".", "fit_reduced_chi2", r.fit.reduced_chi2);
+  g.set_attr(".", "fit_r2", r.fit.r2);
+  g.set_attr(".", "fit_p_value", r.fit.p_value);
 
-  h5::Handle axes = h5::create_group(id, "axes");
-  std::vector<hsize_t> shape;
+  g.group("axes");
+  h5::Shape shape;
   for (size_t i = 0; i < r.axes.size(); ++i) {
     const Axis& a = r.axes[i];
-    h5::Handle ag = h5::create_group(axes.id(), fmt::format("a{:02}", i));
-    h5::write_attr(ag.id(), "name", a.name);
-    h5::write_attr(ag.id(), "unit", a.unit);
-    h5::write_attr(ag.id(), "input", a.input);
-    h5::write_attr(ag.id(), "lo", a.lo);
-    h5::write_attr(ag.id(), "hi", a.hi);
-    if (!a.points.empty()) h5::write_doubles(ag.id(), "points", a.points, {a.points.size()});
+    h5::Node ag = g.group(fmt::format("axes/a{:02}", i));
+    ag.set_attr(".", "name", a.name);
+    ag.set_attr(".", "unit", a.unit);
+    ag.set_attr(".", "input", a.input);
+    ag.set_attr(".", "lo", a.lo);
+    ag.set_attr(".", "hi", a.hi);
+    if (!a.points.empty()) ag.write<double>("points", a.points);
     shape.push_back(a.points.size());
   }
-  if (!r.values.empty()) h5::write_doubles(id, "values", r.values, shape);
-  if (!r.std_error.empty()) h5::write_doubles(id, "std_error", r.std_error, shape);
+  if (!r.values.empty()) g.write<double>("values", r.values, shape);
+  if (!r.std_error.empty()) g.write<double>("std_error", r.std_error, shape);
   if (!r.parameter_names.empty()) {
-    const hsize_t m = r.parameters.size();
-    h5::write_strings(id, "parameter_names", r.parameter_names);
-    h5::write_doubles(id, "parameters", r.parameters, {m});
-    if (!r.covariance.empty()) h5::write_doubles(id, "covariance", r.covariance, {m, m});
+    const std::uint64_t m = r.parameters.size();
+    g.write_strings("parameter_names", r.parameter_names);
+    g.write<double>("parameters", r.parameters);
+    if (!r.covariance.empty()) g.write<double>("covariance", r.covariance, {m, m});
   }
   if (!r.fixed.empty()) {
     std::vector<std::string> names;
@@ -66,8 +66,8 @@ void write_record(hid_t closures, const ClosureRecord& r) {
       names.push_back(k);
       values.push_back(v);
     }
-    h5::write_strings(id, "fixed_names", names);
-    h5::write_doubles(id, "fixed_values", values, {values.size()});
+    g.write_strings("fixed_names", names);
+    g.write<double>("fixed_values", values);
   }
   if (!r.lineage.inputs.empty()) {
     std::vector<std::string> kind, name, sha;
@@ -76,67 +76,67 @@ void write_record(hid_t closures, const ClosureRecord& r) {
       name.push_back(in.name);
       sha.push_back(in.sha256);
     }
-    h5::write_strings(id, "lineage_kind", kind);
-    h5::write_strings(id, "lineage_name", name);
-    h5::write_strings(id, "lineage_sha256", sha);
+    g.write_strings("lineage_kind", kind);
+    g.write_strings("lineage_name", name);
+    g.write_strings("lineage_sha256", sha);
   }
 }
 
-ClosureRecord read_record(hid_t g, const std::string& name, int version) {
+ClosureRecord read_record(const h5::Node& g, const std::string& name, int version) {
   ClosureRecord r;
   r.name = name;
   r.version = version;
-  const std::string kind = h5::read_attr_string(g, "kind");
+  const std::string kind = g.attr_text(".", "kind");
   MLFB_CHECK(kind == "table" || kind == "form" || kind == "parameters", "closure '{}' v{}: unknown kind '{}'",
              name, version, kind);
   r.kind = kind == "table"  ? ClosureKind::kTable
            : kind == "form" ? ClosureKind::kForm
                             : ClosureKind::kParameters;
-  r.doc = h5::read_attr_string(g, "doc");
-  r.unit = h5::read_attr_string(g, "unit");
-  r.law = h5::read_attr_string(g, "law");
-  r.lineage.code_version = h5::read_attr_string(g, "code_version");
-  r.lineage.campaign = h5::read_attr_string(g, "campaign");
-  r.content_sha256 = h5::read_attr_string(g, "content_sha256");
-  r.lineage_sha256 = h5::read_attr_string(g, "lineage_sha256");
-  r.fit.weighting = h5::read_attr_string(g, "fit_weighting");
-  r.fit.n_points = h5::read_attr_long(g, "fit_n_points");
-  r.fit.dof = h5::read_attr_long(g, "fit_dof");
-  r.fit.chi2 = h5::read_attr_double(g, "fit_chi2");
-  r.fit.reduced_chi2 = h5::read_attr_double(g, "fit_reduced_chi2");
-  r.fit.r2 = h5::read_attr_double(g, "fit_r2");
-  r.fit.p_value = h5::read_attr_double(g, "fit_p_value");
+  r.doc = g.attr_text(".", "doc");
+  r.unit = g.attr_text(".", "unit");
+  r.law = g.attr_text(".", "law");
+  r.lineage.code_version = g.attr_text(".", "code_version");
+  r.lineage.campaign = g.attr_text(".", "campaign");
+  r.content_sha256 = g.attr_text(".", "content_sha256");
+  r.lineage_sha256 = g.attr_text(".", "lineage_sha256");
+  r.fit.weighting = g.attr_text(".", "fit_weighting");
+  r.fit.n_points = g.attr_int(".", "fit_n_points");
+  r.fit.dof = g.attr_int(".", "fit_dof");
+  r.fit.chi2 = g.attr_real(".", "fit_chi2");
+  r.fit.reduced_chi2 = g.attr_real(".", "fit_reduced_chi2");
+  r.fit.r2 = g.attr_real(".", "fit_r2");
+  r.fit.p_value = g.attr_real(".", "fit_p_value");
 
-  h5::Handle axes = h5::open_group(g, "axes");
-  for (const std::string& an : h5::children(axes.id())) {
-    h5::Handle ag = h5::open_group(axes.id(), an);
+  const h5::Node axes = g.open_group("axes");
+  for (const std::string& an : axes.children()) {
+    const h5::Node ag = axes.open_group(an);
     Axis a;
-    a.name = h5::read_attr_string(ag.id(), "name");
-    a.unit = h5::read_attr_string(ag.id(), "unit");
-    a.input = h5::read_attr_string(ag.id(), "input");
-    a.lo = h5::read_attr_double(ag.id(), "lo");
-    a.hi = h5::read_attr_double(ag.id(), "hi");
-    if (h5::exists(ag.id(), "points")) a.points = h5::read_doubles(ag.id(), "points");
+    a.name = ag.attr_text(".", "name");
+    a.unit = ag.attr_text(".", "unit");
+    a.input = ag.attr_text(".", "input");
+    a.lo = ag.attr_real(".", "lo");
+    a.hi = ag.attr_real(".", "hi");
+    if (ag.exists("points")) a.points = ag.read<double>("points");
     r.axes.push_back(std::move(a));
   }
-  if (h5::exists(g, "values")) r.values = h5::read_doubles(g, "values");
-  if (h5::exists(g, "std_error")) r.std_error = h5::read_doubles(g, "std_error");
-  if (h5::exists(g, "parameter_names")) {
-    r.parameter_names = h5::read_strings(g, "parameter_names");
-    r.parameters = h5::read_doubles(g, "parameters");
-    if (h5::exists(g, "covariance")) r.covariance = h5::read_doubles(g, "covariance");
+  if (g.exists("values")) r.values = g.read<double>("values");
+  if (g.exists("std_error")) r.std_error = g.read<double>("std_error");
+  if (g.exists("parameter_names")) {
+    r.parameter_names = g.read_strings("parameter_names");
+    r.parameters = g.read<double>("parameters");
+    if (g.exists("covariance")) r.covariance = g.read<double>("covariance");
   }
-  if (h5::exists(g, "fixed_names")) {
-    const auto names = h5::read_strings(g, "fixed_names");
-    const auto values = h5::read_doubles(g, "fixed_values");
+  if (g.exists("fixed_names")) {
+    const auto names = g.read_strings("fixed_names");
+    const auto values = g.read<double>("fixed_values");
     MLFB_CHECK(names.size() == values.size(), "closure '{}' v{}: {} fixed names, {} values", name, version,
                names.size(), values.size());
     for (size_t i = 0; i < names.size(); ++i) r.fixed[names[i]] = values[i];
   }
-  if (h5::exists(g, "lineage_kind")) {
-    const auto kinds = h5::read_strings(g, "lineage_kind");
-    const auto names = h5::read_strings(g, "lineage_name");
-    const auto shas = h5::read_strings(g, "lineage_sha256");
+  if (g.exists("lineage_kind")) {
+    const auto kinds = g.read_strings("lineage_kind");
+    const auto names = g.read_strings("lineage_name");
+    const auto shas = g.read_strings("lineage_sha256");
     MLFB_CHECK(kinds.size() == names.size() && names.size() == shas.size(),
                "closure '{}' v{}: lineage lists of different lengths", name, version);
     for (size_t i = 0; i < kinds.size(); ++i) r.lineage.inputs.push_back({kinds[i], names[i], shas[i]});
@@ -148,34 +148,35 @@ ClosureRecord read_record(hid_t g, const std::string& name, int version) {
 
 std::vector<ClosureRecord> read_records(const std::filesystem::path& path) {
   MLFB_CHECK(std::filesystem::exists(path), "closure database {} does not exist", path.string());
-  h5::QuietErrors quiet;
+  // File::open reports a missing or non-HDF5 file as an InputError naming it.
+  const h5::File file = h5::File::open(path);
   try {
-    h5::Handle file = h5::open_file(path.string());
-    MLFB_CHECK(h5::exists(file.id(), "closures") && h5::read_attr_string(file.id(), "format") == kFormat,
-               "{} is not a closure database (no /closures group or format attribute)", path.string());
-    const long fv = h5::read_attr_long(file.id(), "format_version");
-    MLFB_CHECK(fv == kFormatVersion, "{}: closure database format version {} (this code reads {})",
-               path.string(), fv, kFormatVersion);
-    h5::Handle closures = h5::open_group(file.id(), "closures");
+    MLFB_CHECK(
+        file.exists("closures") && file.has_attr("/", "format") && file.attr_text("/", "format") == kFormat,
+        "not a closure database (no /closures group or format attribute)");
+    const std::int64_t fv = file.attr_int("/", "format_version");
+    MLFB_CHECK(fv == kFormatVersion, "closure database format version {} (this code reads {})", fv,
+               kFormatVersion);
+    const h5::Node closures = file.open_group("closures");
     std::vector<ClosureRecord> out;
-    for (const std::string& name : h5::children(closures.id())) {
-      h5::Handle named = h5::open_group(closures.id(), name);
+    for (const std::string& name : closures.children()) {
+      const h5::Node named = closures.open_group(name);
       std::vector<std::pair<int, std::string>> versions;
-      for (const std::string& vn : h5::children(named.id())) {
+      for (const std::string& vn : named.children()) {
         MLFB_CHECK(
             vn.size() > 1 && vn[0] == 'v' && vn.find_first_not_of("0123456789", 1) == std::string::npos,
-            "{}: closure '{}' has a group '{}' that is not a version vN", path.string(), name, vn);
+            "closure '{}' has a group '{}' that is not a version vN", name, vn);
         versions.emplace_back(std::stoi(vn.substr(1)), vn);
       }
       std::sort(versions.begin(), versions.end());
-      for (const auto& [v, vn] : versions) {
-        h5::Handle g = h5::open_group(named.id(), vn);
-        out.push_back(read_record(g.id(), name, v));
-      }
+      for (const auto& [v, vn] : versions) out.push_back(read_record(named.open_group(vn), name, v));
     }
     return out;
-  } catch (const InputError& e) {
-    throw InputError(fmt::format("{}: {}", path.string(), e.what()));
+  } catch (const std::runtime_error& e) {
+    // A damaged database is bad input data; messages of the HDF5 layer already name FILE:/object.
+    const std::string what = e.what();
+    if (what.rfind(path.string() + ":", 0) == 0) throw InputError(what);
+    throw InputError(fmt::format("{}: {}", path.string(), what));
   }
 }
 
@@ -185,25 +186,26 @@ void write_records(const std::filesystem::path& path, const std::vector<ClosureR
   std::sort(sorted.begin(), sorted.end(), [](const ClosureRecord* a, const ClosureRecord* b) {
     return std::tie(a->name, a->version) < std::tie(b->name, b->version);
   });
-  h5::QuietErrors quiet;
-  h5::Handle file = h5::create_file(path.string());  // root group: see h5::create_file
-  h5::write_attr(file.id(), "format", std::string(kFormat));
-  h5::write_attr(file.id(), "format_version", kFormatVersion);
-  h5::Handle closures = h5::create_group(file.id(), "closures");
+  // Written under a temporary name next to `path` and renamed over it on close (core h5::File), with
+  // object time tracking off: the bytes depend only on the records.
+  h5::File file = h5::File::create(path);
+  file.set_attr("/", "format", kFormat);
+  file.set_attr("/", "format_version", kFormatVersion);
+  h5::Node closures = file.group("closures");
   // Test hook for the interrupted-write test: MLFB_CLOSUREDB_ABORT_AFTER=N aborts the process after N
-  // records have been written (flushed to disk, so a partial file is left behind).
+  // records have been written (flushed to disk, so a partial temporary file is left behind).
   long abort_after = -1;
   if (const char* env = std::getenv("MLFB_CLOSUREDB_ABORT_AFTER")) abort_after = std::atol(env);
   long written = 0;
   for (const ClosureRecord* r : sorted) {
     if (written == abort_after) {
-      H5Fflush(file.id(), H5F_SCOPE_GLOBAL);
+      file.flush();
       std::abort();
     }
-    write_record(closures.id(), *r);
+    write_record(closures, *r);
     ++written;
   }
-  h5::check(H5Fflush(file.id(), H5F_SCOPE_GLOBAL), "flush " + path.string(), 0);
+  file.close();
 }
 
 }  // namespace mlfb::closuredb

@@ -9,6 +9,7 @@
 
 #include "mlfb/closuredb/database.hpp"
 #include "mlfb/core/error.hpp"
+#include "mlfb/core/h5.hpp"
 
 namespace mlfb::closuredb {
 namespace {
@@ -182,6 +183,48 @@ TEST(Store, ParameterSetsKeepValuesAndCovariance) {
   fs::remove_all(dir);
 }
 
+TEST(Store, StringListsRoundTripAndOlderPaddingIsRead) {
+  // Lists of names (parameter_names, lineage_*) are fixed-length string datasets of core's h5 layer.
+  const fs::path dir = scratch("strings");
+  const std::vector<std::string> names{"", "a", "eps_s", std::string(70, 'x')};
+  {
+    auto f = h5::File::create(dir / "s.h5");
+    f.write_strings("/g/names", names);
+    f.write_strings("/empty", {});
+    f.close();
+  }
+  // Databases written before the move to core used NUL-padded ASCII strings of the longest length
+  // (no terminator); write such a dataset with the C API and read it back the same way.
+  {
+    const hid_t f = H5Fopen((dir / "s.h5").c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    const hid_t t = H5Tcopy(H5T_C_S1);
+    H5Tset_size(t, 4);
+    H5Tset_strpad(t, H5T_STR_NULLPAD);
+    const hsize_t n = 2;
+    const hid_t sp = H5Screate_simple(1, &n, nullptr);
+    const hid_t d = H5Dcreate2(f, "/old", t, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    const char raw[8] = {'k', 'i', 'n', 'd', 'a', '\0', '\0', '\0'};
+    H5Dwrite(d, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, raw);
+    // ... and attributes of exactly the text's length, without a terminating NUL.
+    const hid_t scalar = H5Screate(H5S_SCALAR);
+    const hid_t a = H5Acreate2(d, "kind", t, scalar, H5P_DEFAULT, H5P_DEFAULT);
+    H5Awrite(a, t, "form");
+    H5Aclose(a);
+    H5Sclose(scalar);
+    H5Dclose(d);
+    H5Sclose(sp);
+    H5Tclose(t);
+    H5Fclose(f);
+  }
+  const auto f = h5::File::open(dir / "s.h5");
+  EXPECT_EQ(f.read_strings("/g/names"), names);
+  EXPECT_TRUE(f.read_strings("/empty").empty());
+  EXPECT_EQ(f.read_strings("/old"), (std::vector<std::string>{"kind", "a"}));
+  EXPECT_EQ(f.attr_text("/old", "kind"), "form");
+  EXPECT_THROW(f.read_strings("/missing"), std::runtime_error);
+  fs::remove_all(dir);
+}
+
 TEST(Store, FilesAreByteIdenticalWhateverTheInsertionOrder) {
   const fs::path dir = scratch("bytes");
   {
@@ -325,7 +368,13 @@ TEST(Writer, AnInterruptedWriteLeavesThePreviousDatabaseIntact) {
   waitpid(child, &status, 0);
   ASSERT_TRUE(WIFSIGNALED(status)) << "the writer was expected to abort";
   EXPECT_EQ(WTERMSIG(status), SIGABRT);
-  EXPECT_TRUE(fs::exists(fs::path(db.string() + ".tmp")));  // the partial file it left
+  // The partial file it left is its temporary next to the database (core's temp_path_for naming,
+  // ".db.h5.tmp-PID-N"), never the database itself.
+  int partial = 0;
+  for (const auto& entry : fs::directory_iterator(dir))
+    if (entry.path().filename().string().rfind(".db.h5.tmp-" + std::to_string(child) + "-", 0) == 0)
+      ++partial;
+  EXPECT_EQ(partial, 1);
   EXPECT_TRUE(bytes(db) == before);
   const Database old(db);
   EXPECT_EQ(old.names(), (std::vector<std::string>{"bilinear", "settling"}));

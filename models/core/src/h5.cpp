@@ -2,6 +2,7 @@
 
 #include <hdf5.h>
 
+#include <algorithm>
 #include <functional>
 #include <numeric>
 #include <stdexcept>
@@ -205,6 +206,52 @@ std::vector<T> Node::read(std::string_view path, Shape* shape_out) const {
   if (count > 0 && H5Dread(ds.get(), mem_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0)
     throw std::runtime_error(where(full) + ": cannot read dataset as the requested type");
   if (shape_out != nullptr) *shape_out = sh;
+  return out;
+}
+
+void Node::write_strings(std::string_view path, const std::vector<std::string>& data) {
+  std::string full = join_path(path_, path);
+  std::size_t width = 1;
+  for (const auto& s : data) width = std::max(width, s.size());
+  std::string buf(width * data.size(), '\0');
+  for (std::size_t i = 0; i < data.size(); ++i)
+    std::copy(data[i].begin(), data[i].end(), buf.begin() + i * width);
+  if (auto slash = full.rfind('/'); slash != std::string::npos && slash > 0) group(full.substr(0, slash));
+  Hid type(H5Tcopy(H5T_C_S1), H5Tclose);
+  H5Tset_size(type.get(), width);
+  H5Tset_strpad(type.get(), H5T_STR_NULLPAD);
+  H5Tset_cset(type.get(), H5T_CSET_UTF8);
+  const hsize_t dim = data.size();
+  Hid space(H5Screate_simple(1, &dim, nullptr), H5Sclose);
+  Hid plist = dcpl();
+  Hid ds(H5Dcreate2(id_, full.c_str(), type.get(), space.get(), H5P_DEFAULT, plist.get(), H5P_DEFAULT),
+         H5Dclose);
+  if (!ds.ok()) throw std::runtime_error(where(full) + ": cannot create dataset (exists already?)");
+  if (!data.empty() && H5Dwrite(ds.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()) < 0)
+    throw std::runtime_error(where(full) + ": cannot write dataset");
+}
+
+std::vector<std::string> Node::read_strings(std::string_view path) const {
+  std::string full = join_path(path_, path);
+  Hid ds(H5Dopen2(id_, full.c_str(), H5P_DEFAULT), H5Dclose);
+  if (!ds.ok()) throw std::runtime_error(where(full) + ": no such dataset");
+  Hid type(H5Dget_type(ds.get()), H5Tclose);
+  if (H5Tget_class(type.get()) != H5T_STRING || H5Tis_variable_str(type.get()) > 0)
+    throw std::runtime_error(where(full) + ": not a dataset of fixed-length strings");
+  Hid space(H5Dget_space(ds.get()), H5Sclose);
+  const hssize_t n = H5Sget_simple_extent_npoints(space.get());
+  if (n < 0) throw std::runtime_error(where(full) + ": cannot read dataspace");
+  const std::size_t width = H5Tget_size(type.get());
+  std::string buf(width * static_cast<std::size_t>(n), '\0');
+  if (n > 0 && H5Dread(ds.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()) < 0)
+    throw std::runtime_error(where(full) + ": cannot read dataset");
+  std::vector<std::string> out;
+  out.reserve(static_cast<std::size_t>(n));
+  for (std::size_t i = 0; i < static_cast<std::size_t>(n); ++i) {
+    std::string s = buf.substr(i * width, width);
+    if (auto z = s.find('\0'); z != std::string::npos) s.resize(z);
+    out.push_back(std::move(s));
+  }
   return out;
 }
 

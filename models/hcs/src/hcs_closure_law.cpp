@@ -1,5 +1,4 @@
 // The cooling-time form fitted by the campaigns and read back by the model (dissipation = "closure").
-#include <limits>
 
 #include "mlfb/closures/law.hpp"
 
@@ -7,11 +6,10 @@ namespace mlfb::hcs {
 namespace {
 
 using closures::ClosureLaw;
+using closures::kInf;
+using closures::kRequired;
 using closures::LawInput;
 using closures::LawRegistrar;
-
-constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr double kRequired = std::numeric_limits<double>::quiet_NaN();
 
 // 1/tau* = c1 eps_s + c2 eps_s^2 + c3 eps_s^3 + c4 eps_s^4 with tau* = tau sqrt(theta0) (1 - e^2) / d_p.
 // For the Jenkins-Savage dissipation and Carnahan-Starling g0, 1/tau* = (4/sqrt(pi)) eps_s g0(eps_s),

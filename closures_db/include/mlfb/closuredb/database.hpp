@@ -115,7 +115,8 @@ class WriteLock {
 };
 
 /// Writes a database: takes the lock, loads the existing file (unless `fresh`), collects records and
-/// commit() writes them all to FILE.tmp, fsyncs it and renames it over FILE (then fsyncs the directory).
+/// commit() writes them all to a temporary next to FILE, fsyncs it and renames it over FILE (then fsyncs
+/// the directory).
 /// The file content depends only on the records: sorted by (name, version), HDF5 time tracking off.
 class Writer {
  public:
@@ -143,7 +144,8 @@ class Writer {
 /// unreadable file or a wrong format is an InputError naming the file.
 std::vector<ClosureRecord> read_records(const std::filesystem::path& path);
 
-/// Writes `records` as a complete database file at `path` (no lock, no rename; Writer::commit uses it).
+/// Writes `records` as a complete database file at `path` (no lock; Writer::commit uses it). The file is
+/// written under a temporary name in the same directory and renamed over `path` when complete.
 void write_records(const std::filesystem::path& path, const std::vector<ClosureRecord>& records);
 
 /// The outcome of verifying one closure version.

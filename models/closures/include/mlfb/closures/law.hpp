@@ -7,6 +7,7 @@
 /// Fitted closures in the closure database name a law and fix some of its inputs (the fitted
 /// parameters); the remaining inputs are the table axes.
 #include <functional>
+#include <limits>
 #include <map>
 #include <span>
 #include <string>
@@ -15,6 +16,11 @@
 #include "mlfb/core/registry.hpp"
 
 namespace mlfb::closures {
+
+/// Bound of an unbounded input range: LawInput{..., -kInf, kInf, ...}.
+inline constexpr double kInf = std::numeric_limits<double>::infinity();
+/// LawInput::default_value of a required input (no default).
+inline constexpr double kRequired = std::numeric_limits<double>::quiet_NaN();
 
 /// One input of a law: name as the physics names it (phi, re, eps_s, d_p, ...), SI unit, one line of
 /// documentation, allowed range [lo, hi] and an optional default (NaN when the input is required).

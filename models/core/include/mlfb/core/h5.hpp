@@ -58,6 +58,11 @@ class Node {
   std::vector<T> read(std::string_view path, Shape* shape = nullptr) const;
   /// Shape of dataset `path`.
   Shape shape(std::string_view path) const;
+  /// Writes a 1-D dataset of fixed-length UTF-8 strings, each padded with NULs to the longest (at
+  /// least one byte, so that empty strings are representable).
+  void write_strings(std::string_view path, const std::vector<std::string>& data);
+  /// Reads a 1-D dataset of fixed-length strings (any padding; trailing NULs removed).
+  std::vector<std::string> read_strings(std::string_view path) const;
 
   /// Sets attribute `name` on object `path` ("." for this group).
   void set_attr(std::string_view path, std::string_view name, std::string_view value);
