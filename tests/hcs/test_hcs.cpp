@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "mlfb/core/error.hpp"
+#include "mlfb/core/scene.hpp"
 #include "mlfb/core/verify.hpp"
 #include "mlfb/hcs/hcs.hpp"
 
@@ -81,15 +82,43 @@ TEST(Hcs, ErrorShrinksWithTolerance) {
   }
 }
 
-TEST(Hcs, BadInputNamesKeyAndRange) {
+TEST(Hcs, BadInputNamesFileLineKeyAndRange) {
+  const mlfb::Schema schema = mlfb::hcs::hcs_schema();
   try {
-    mlfb::hcs::params_from_json({{"e", 1.5}}, "scene.toml");
+    mlfb::Scene::parse(schema, "[hcs]\neps_s = 0.1\ne = 1.5\n", "scene.toml");
     FAIL();
   } catch (const mlfb::InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("'e'"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("(0, 1]"), std::string::npos) << e.what();
+    const std::string m = e.what();
+    EXPECT_NE(m.find("scene.toml:3:"), std::string::npos) << m;
+    EXPECT_NE(m.find("'hcs.e'"), std::string::npos) << m;
+    EXPECT_NE(m.find("[0, 1]"), std::string::npos) << m;
   }
-  EXPECT_THROW(mlfb::hcs::params_from_json({{"restitution", 0.9}}, "x"), mlfb::InputError);
+  EXPECT_THROW(mlfb::Scene::parse(schema, "[hcs]\nrestitution = 0.9\n", "x"), mlfb::InputError);
+  // Conditions between keys: closure dissipation without a database, descending output times.
+  EXPECT_THROW(
+      mlfb::hcs::params_from_scene(mlfb::Scene::parse(schema, "[hcs]\ndissipation = 'closure'\n", "x")),
+      mlfb::InputError);
+  EXPECT_THROW(
+      mlfb::hcs::params_from_scene(mlfb::Scene::parse(schema, "[hcs]\nt_out_star = [2.0, 1.0]\n", "x")),
+      mlfb::InputError);
+  EXPECT_THROW(
+      mlfb::hcs::params_from_scene(mlfb::Scene::parse(schema, "[hcs]\nt_out_star = [0.0, 1.0]\n", "x")),
+      mlfb::InputError);
+}
+
+TEST(Hcs, SchemaDefaultsAreTheParamsDefaults) {
+  // An empty scene gives the documented defaults, so the tests above (default Params) describe what an
+  // empty [hcs] table runs.
+  const Params d;
+  const Params p = mlfb::hcs::params_from_scene(mlfb::Scene::parse(mlfb::hcs::hcs_schema(), "", "empty"));
+  EXPECT_EQ(p.e, d.e);
+  EXPECT_EQ(p.eps_s, d.eps_s);
+  EXPECT_EQ(p.d_p, d.d_p);
+  EXPECT_EQ(p.theta0, d.theta0);
+  EXPECT_EQ(p.n_out, d.n_out);
+  EXPECT_EQ(p.g0, d.g0);
+  EXPECT_EQ(p.rtol, d.rtol);
+  EXPECT_EQ(p.atol, d.atol);
 }
 
 TEST(Hcs, TimeLimitStopsTheRun) {

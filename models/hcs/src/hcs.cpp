@@ -2,10 +2,8 @@
 
 #include <chrono>
 #include <cmath>
-#include <fstream>
 #include <limits>
 #include <numbers>
-#include <set>
 
 #include <cvode/cvode.h>
 #include <nvector/nvector_serial.h>
@@ -18,92 +16,6 @@
 #include "mlfb/core/error.hpp"
 
 namespace mlfb::hcs {
-
-namespace {
-
-double get_number(const Json& j, const std::string& key, double lo, double hi, bool lo_open,
-                  const std::string& where) {
-  const Json& v = j.at(key);
-  MLFB_CHECK(v.is_number(), "{}: '{}' must be a number, got {}", where, key, v.dump());
-  double x = v.get<double>();
-  MLFB_CHECK(std::isfinite(x) && (lo_open ? x > lo : x >= lo) && x <= hi,
-             "{}: '{}' = {} is out of range {}{}, {}]", where, key, x, lo_open ? "(" : "[", lo, hi);
-  return x;
-}
-
-}  // namespace
-
-Params params_from_json(const Json& j, const std::string& where) {
-  MLFB_CHECK(j.is_object(), "{}: parameters must be a table", where);
-  static const std::set<std::string> kKeys{
-      "e",     "eps_s",       "d_p", "rho_s",       "theta0",       "mu_g",         "t_end_star",
-      "n_out", "t_out_star",  "g0",  "dissipation", "closure_file", "closure_name", "rtol",
-      "atol",  "time_limit_s"};
-  for (const auto& [k, v] : j.items()) {
-    std::string valid;
-    for (const auto& n : kKeys) valid += (valid.empty() ? "" : ", ") + n;
-    MLFB_CHECK(kKeys.count(k) == 1, "{}: unknown key '{}'; valid keys: {}", where, k, valid);
-  }
-  Params p;
-  if (j.contains("e")) p.e = get_number(j, "e", 0.0, 1.0, true, where);
-  if (j.contains("eps_s")) p.eps_s = get_number(j, "eps_s", 0.0, 0.6, true, where);
-  if (j.contains("d_p")) p.d_p = get_number(j, "d_p", 0.0, 1.0, true, where);
-  if (j.contains("rho_s")) p.rho_s = get_number(j, "rho_s", 0.0, 1e5, true, where);
-  if (j.contains("theta0")) p.theta0 = get_number(j, "theta0", 0.0, 1e4, true, where);
-  if (j.contains("mu_g")) p.mu_g = get_number(j, "mu_g", 0.0, 1.0, false, where);
-  if (j.contains("t_end_star")) p.t_end_star = get_number(j, "t_end_star", 0.0, 1e9, true, where);
-  if (j.contains("n_out")) p.n_out = static_cast<int>(get_number(j, "n_out", 2, 1e7, false, where));
-  if (j.contains("t_out_star")) {
-    const Json& t = j.at("t_out_star");
-    MLFB_CHECK(t.is_array(), "{}: 't_out_star' must be a list of numbers", where);
-    double prev = 0.0;
-    for (const auto& v : t) {
-      MLFB_CHECK(v.is_number() && v.get<double>() > prev,
-                 "{}: 't_out_star' must be positive and strictly ascending", where);
-      prev = v.get<double>();
-      p.t_out_star.push_back(prev);
-    }
-  }
-  if (j.contains("g0")) {
-    p.g0 = j.at("g0").get<std::string>();
-    MLFB_CHECK(p.g0 == "carnahan_starling" || p.g0 == "ma_ahmadi",
-               "{}: 'g0' = '{}' unknown; valid: carnahan_starling, ma_ahmadi", where, p.g0);
-  }
-  if (j.contains("dissipation")) {
-    p.dissipation = j.at("dissipation").get<std::string>();
-    MLFB_CHECK(p.dissipation == "ktgf" || p.dissipation == "closure",
-               "{}: 'dissipation' = '{}' unknown; valid: ktgf, closure", where, p.dissipation);
-  }
-  if (j.contains("closure_file")) p.closure_file = j.at("closure_file").get<std::string>();
-  if (j.contains("closure_name")) p.closure_name = j.at("closure_name").get<std::string>();
-  MLFB_CHECK(p.dissipation != "closure" || !p.closure_file.empty(),
-             "{}: dissipation = 'closure' needs 'closure_file'", where);
-  if (j.contains("rtol")) p.rtol = get_number(j, "rtol", 1e-15, 1e-2, false, where);
-  if (j.contains("atol")) p.atol = get_number(j, "atol", 0.0, 1.0, true, where);
-  if (j.contains("time_limit_s")) p.time_limit_s = get_number(j, "time_limit_s", 0.0, 1e7, false, where);
-  return p;
-}
-
-Json params_to_json(const Params& p) {
-  Json j;
-  j["e"] = p.e;
-  j["eps_s"] = p.eps_s;
-  j["d_p"] = p.d_p;
-  j["rho_s"] = p.rho_s;
-  j["theta0"] = p.theta0;
-  j["mu_g"] = p.mu_g;
-  j["t_end_star"] = p.t_end_star;
-  j["n_out"] = p.n_out;
-  j["t_out_star"] = p.t_out_star;
-  j["g0"] = p.g0;
-  j["dissipation"] = p.dissipation;
-  j["closure_file"] = p.closure_file;
-  j["closure_name"] = p.closure_name;
-  j["rtol"] = p.rtol;
-  j["atol"] = p.atol;
-  j["time_limit_s"] = p.time_limit_s;
-  return j;
-}
 
 double radial_distribution(const std::string& name, double eps_s) {
   if (name == "carnahan_starling") {

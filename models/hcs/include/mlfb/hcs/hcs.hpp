@@ -9,11 +9,14 @@
 
 #include <nlohmann/json.hpp>
 
+#include "mlfb/core/scene.hpp"
+
 namespace mlfb::hcs {
 
 using Json = nlohmann::ordered_json;
 
-/// Parameters of one cooling run (SI units). Every key has a range checked by from_json().
+/// Parameters of one cooling run (SI units). The defaults are those of the scene schema (hcs_schema());
+/// a scene sets them through the keys `hcs.NAME` (docs/scene-hcs.md).
 struct Params {
   double e = 0.8;                  ///< normal restitution coefficient [-], (0, 1]
   double eps_s = 0.0101;           ///< solids volume fraction [-], (0, 0.6)
@@ -45,12 +48,14 @@ struct Result {
   long n_rhs = 0;         ///< right-hand-side evaluations
 };
 
-/// Params from a flat JSON object ("e", "eps_s", ...). Unknown keys, wrong types and values out of
-/// range are InputErrors naming the key and the allowed range; `where` names the source (file, task).
-Params params_from_json(const Json& j, const std::string& where);
+/// Scene keys of the model, all in table `[hcs]` (`hcs.e`, `hcs.eps_s`, ...): type, SI unit, default,
+/// allowed range and one line of documentation each. The key reference docs/scene-hcs.md is generated
+/// from it (`mlfb-hcs schema --markdown`).
+Schema hcs_schema();
 
-/// The resolved parameters (every key, defaults filled in) as a flat JSON object.
-Json params_to_json(const Params& p);
+/// Params of a scene validated against hcs_schema(). Conditions between keys (closure dissipation needs
+/// a closure file; output times positive and ascending) are InputErrors naming the scene and the key.
+Params params_from_scene(const Scene& scene);
 
 /// Radial distribution function at contact by name: "carnahan_starling" (Carnahan & Starling 1969,
 /// g0 = (1 - eps_s/2)/(1 - eps_s)^3) or "ma_ahmadi" (Ma & Ahmadi 1986).
