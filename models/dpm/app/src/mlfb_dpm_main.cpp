@@ -7,7 +7,6 @@
 #include <string>
 
 #include "mlfb/core/error.hpp"
-#include "mlfb/coupler/toml_json.hpp"
 #include "mlfb/coupler/worker.hpp"
 #include "mlfb/dpm/program.hpp"
 #include "mlfb/version.hpp"
@@ -45,6 +44,27 @@ void apply_dotted(Json& scene, const std::string& key, const Json& value) {
   }
 }
 
+/// TOML text of a nested scene: scalars and arrays of values as `key = value`, objects as [table],
+/// arrays of objects as [[table]] (so the scene schema sees arrays of tables as in a scene file).
+void to_toml(const Json& j, const std::string& path, std::string& out) {
+  for (const auto& [k, v] : j.items()) {
+    const bool table_array = v.is_array() && !v.empty() && v[0].is_object();
+    if (!v.is_object() && !table_array) out += "\"" + k + "\" = " + v.dump() + "\n";
+  }
+  for (const auto& [k, v] : j.items()) {
+    const std::string p = path.empty() ? "\"" + k + "\"" : path + ".\"" + k + "\"";
+    if (v.is_object()) {
+      out += "[" + p + "]\n";
+      to_toml(v, p, out);
+    } else if (v.is_array() && !v.empty() && v[0].is_object()) {
+      for (const auto& e : v) {
+        out += "[[" + p + "]]\n";
+        to_toml(e, p, out);
+      }
+    }
+  }
+}
+
 mlfb::coupler::TaskOutput run_task(const mlfb::coupler::TaskSpec& t, mlfb::coupler::TaskContext& ctx) {
   Json scene = Json::object();
   for (const auto& [k, v] : t.scene.items())
@@ -53,7 +73,10 @@ mlfb::coupler::TaskOutput run_task(const mlfb::coupler::TaskSpec& t, mlfb::coupl
     if (k.find('.') != std::string::npos) apply_dotted(scene, k, v);
   scene["seed"] = static_cast<std::int64_t>(t.seed % 1000000007ULL);
   const std::string name = "task " + t.key.substr(0, 12);
-  const mlfb::Scene s = mlfb::Scene::parse(mlfb::dpm::dpm_schema(), mlfb::coupler::json_to_toml(scene), name);
+  std::string toml_text;
+  to_toml(scene, "", toml_text);
+  static const mlfb::Schema schema = mlfb::program_schema(mlfb::dpm::dpm_program());
+  const mlfb::Scene s = mlfb::Scene::parse(schema, toml_text, name);
   mlfb::dpm::SimulationIo io;
   io.progress = [&](double f) { ctx.progress(f); };
   io.time_limit_s = t.time_limit_s;
