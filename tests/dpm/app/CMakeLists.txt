@@ -6,3 +6,8 @@ endif()
 mlfb_add_gtest(test_dpm_observables SOURCES test_dpm_observables.cpp LIBS mlfb_dpm mlfb_piv LABELS unit)
 mlfb_add_gtest(test_dpm_program SOURCES test_dpm_program.cpp LIBS mlfb_dpm mlfb_core WHOLE mlfb_dpm_gas mlfb_dem
                mlfb_closures LABELS unit TIMEOUT 300)
+if(TARGET mlfb AND TARGET mlfb-hub)
+  mlfb_add_gtest(test_dpm_campaign SOURCES test_dpm_campaign.cpp LIBS mlfb_core LABELS mpi TIMEOUT 300)
+  target_compile_definitions(test_dpm_campaign PRIVATE MLFB_TEST_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+  add_dependencies(test_dpm_campaign mlfb mlfb-hub mlfb-dpm)
+endif()
