@@ -1,18 +1,16 @@
 #pragma once
 // Helpers for the registration lines of the closure-law families (private to the library).
-#include <limits>
 #include <string>
 
 #include "mlfb/closures/law.hpp"
 
 namespace mlfb::closures::detail {
 
-inline constexpr double kInf = std::numeric_limits<double>::infinity();
+using closures::kInf;
 
 /// A required input (no default).
 inline LawInput required(std::string name, std::string unit, std::string doc, double lo, double hi) {
-  return LawInput{
-      std::move(name), std::move(unit), std::move(doc), lo, hi, std::numeric_limits<double>::quiet_NaN()};
+  return LawInput{std::move(name), std::move(unit), std::move(doc), lo, hi, kRequired};
 }
 
 /// An input with a default value.
