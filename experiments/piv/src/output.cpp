@@ -37,12 +37,9 @@ Json summary_json(const PivField& f) {
   for (const WindowResult& w : f.windows)
     for (int b = 0; b < 7; ++b)
       if (w.flags & (1u << b)) ++by_flag[b];
-  j["flag_counts"] = {{"peak_ratio", by_flag[0]},
-                      {"median", by_flag[1]},
-                      {"fit_failed", by_flag[2]},
-                      {"empty", by_flag[3]},
-                      {"negative_variance", by_flag[4]},
-                      {"per_axis_fit", by_flag[5]},
+  j["flag_counts"] = {{"peak_ratio", by_flag[0]},        {"median", by_flag[1]},
+                      {"fit_failed", by_flag[2]},        {"empty", by_flag[3]},
+                      {"negative_variance", by_flag[4]}, {"per_axis_fit", by_flag[5]},
                       {"conv_fallback", by_flag[6]}};
   j["grid"] = {{"nx", f.nx}, {"ny", f.ny}, {"step_px", f.step}};
   j["settings"] = {{"window_px", s.window},
