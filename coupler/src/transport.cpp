@@ -1,9 +1,14 @@
 #include "mlfb/coupler/transport.hpp"
 
 #include <malloc.h>
+#include <unistd.h>
 
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <stdexcept>
+#include <thread>
 
 #include <fmt/format.h>
 
@@ -24,7 +29,26 @@ std::vector<std::uint8_t>& recv_buffer() {
 
 }  // namespace
 
+namespace {
+
+// The processes of a campaign job stop as soon as their launcher (mpirun, or the batch system's step
+// daemon) is gone: Open MPI starts the ranks in process groups of their own, so after a kill -9 of
+// mpirun they would otherwise go on for seconds, the hub journaling results of a job nobody watches.
+// What is journaled is durable, so stopping at once loses nothing; `mlfb campaign resume` continues.
+void stop_when_launcher_dies() {
+  const pid_t launcher = getppid();
+  std::thread([launcher] {
+    while (getppid() == launcher) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    std::fprintf(stderr, "mlfb: the launcher of this campaign job (pid %ld) is gone; stopping\n",
+                 static_cast<long>(launcher));
+    std::_Exit(137);
+  }).detach();
+}
+
+}  // namespace
+
 Role init_mpi(int* argc, char*** argv) {
+  stop_when_launcher_dies();
   // Large messages: glibc serves blocks above its mmap threshold (128 KiB to start with) by mmap and
   // gives them back by munmap, and trims the top of the heap on free. Every large message then lands
   // in freshly mapped pages, whose first touch is one page fault per 4 KiB; in a virtual machine that
