@@ -363,7 +363,7 @@ class Model {
     u_ = u;
   }
   double u() const { return gas_ ? gas_->background_velocity() : u_; }
-  double pressure_drop() const { return gas_ ? gas_->pressure_drop() : kNaN; }
+  double pressure_drop() const { return gas_ ? gas_->bed_pressure_drop() : kNaN; }
   void save(Checkpoint& cp) const {
     if (gas_) {
       const CfdDem::State s = gas_->state();
