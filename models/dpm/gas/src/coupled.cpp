@@ -413,9 +413,9 @@ CfdDem::~CfdDem() = default;
 CfdDem::CfdDem(CfdDem&&) noexcept = default;
 CfdDem& CfdDem::operator=(CfdDem&&) noexcept = default;
 
-void CfdDem::step() {
-  Impl& m = *impl_;
-  const double dt = m.spec.dt_flow;
+namespace {
+// The gas half of a flow step: porosity and beta from the particles, inflow at mid-step, gas solve.
+void gas_step(CfdDem::Impl& m, double dt) {
   auto t0 = Clock::now();
   m.map_particles();
   m.timings.mapping += seconds_since(t0);
@@ -425,7 +425,14 @@ void CfdDem::step() {
   m.stats.outer_iterations = dg.outer_iterations;
   m.stats.gas_converged = dg.converged;
   m.timings.gas += seconds_since(t0);
-  t0 = Clock::now();
+}
+}  // namespace
+
+void CfdDem::step() {
+  Impl& m = *impl_;
+  const double dt = m.spec.dt_flow;
+  gas_step(m, dt);
+  auto t0 = Clock::now();
   m.set_forces();
   m.timings.forces += seconds_since(t0);
   t0 = Clock::now();
@@ -442,15 +449,7 @@ void CfdDem::step_gas_only(int steps) {
   MLFB_CHECK(steps >= 1, "gas: step_gas_only needs steps >= 1, got {}", steps);
   const double dt = m.spec.dt_flow;
   for (int s = 0; s < steps; ++s) {
-    auto t0 = Clock::now();
-    m.map_particles();
-    m.timings.mapping += seconds_since(t0);
-    t0 = Clock::now();
-    m.apply_inflow(m.time + 0.5 * dt);
-    const auto& dg = m.flow->step(dt);
-    m.stats.outer_iterations = dg.outer_iterations;
-    m.stats.gas_converged = dg.converged;
-    m.timings.gas += seconds_since(t0);
+    gas_step(m, dt);
     ++m.timings.flow_steps;
   }
   auto t0 = Clock::now();
