@@ -59,6 +59,41 @@ void BM_WindowFFT(benchmark::State& st) {
 }
 BENCHMARK(BM_WindowFFT)->Arg(32)->Arg(64)->Arg(128)->Unit(benchmark::kMicrosecond);
 
+// One window with the search-area correlation (window of A against B enlarged by N/2; 4 forward + 3
+// inverse FFTs) and the same fits: the cost of no loss of pairs against BM_WindowFFT.
+void BM_WindowSearchArea(benchmark::State& st) {
+  const int n = int(st.range(0));
+  const WindowData w = make_window(2 * n);
+  // The window is the centre of the 2n x 2n image; the area is the whole image.
+  std::vector<double> wa(std::size_t(n) * n), wb(wa.size());
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x) {
+      wa[std::size_t(y) * n + x] = w.a[std::size_t(y + n / 2) * 2 * n + std::size_t(x + n / 2)];
+      wb[std::size_t(y) * n + x] = w.b[std::size_t(y + n / 2) * 2 * n + std::size_t(x + n / 2)];
+    }
+  const Correlator c(n, true);
+  auto ws = c.workspace();
+  Correlator::WindowInput in;
+  in.a = wa.data();
+  in.b = wb.data();
+  in.area_a = w.a.data();
+  in.area_b = w.b.data();
+  Correlator::RawPlanes raw;
+  Correlator::Planes p;
+  for (auto _ : st) {
+    c.correlate_raw(*ws, in, raw);
+    finish_planes(raw, true, 0.25, p);
+    benchmark::DoNotOptimize(
+        fit_peak(p.cross, p.usable_cross, p.half, PeakFit::kLeastSquares, 0.5, true, true));
+    benchmark::DoNotOptimize(
+        fit_peak(p.auto_a, p.usable_a, p.half, PeakFit::kLeastSquares, 0.5, false, true));
+    benchmark::DoNotOptimize(
+        fit_peak(p.auto_b, p.usable_b, p.half, PeakFit::kLeastSquares, 0.5, false, true));
+  }
+  st.counters["windows_per_s"] = benchmark::Counter(double(st.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_WindowSearchArea)->Arg(32)->Arg(64)->Unit(benchmark::kMicrosecond);
+
 // The convolution fit of one window's planes (after BM_WindowFFT's work), started from the peak fits.
 void BM_ConvFit(benchmark::State& st) {
   const int n = int(st.range(0));
@@ -140,6 +175,37 @@ BENCHMARK(BM_Pair1024)
     ->Args({2, 1})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
+
+// Ensemble correlation: K pairs of 512 x 512 px, 64 px windows, 50% overlap (225 windows), convolution fit,
+// 1 thread. The planes of the K pairs are summed and fitted once, so the cost per pair falls towards the
+// correlation cost as K grows; counter pairs_per_s against K = 1 (the single-pair analysis).
+void BM_Ensemble512(benchmark::State& st) {
+  const int k = int(st.range(0));
+  std::vector<SynthPair> pairs;
+  for (int e = 0; e < k; ++e) {
+    SynthSettings s;
+    s.width = s.height = 512;
+    s.window = 64;
+    s.diameter = 4.0;
+    s.density = 20.0;
+    s.gaussian = true;
+    s.sigma_x = 1.0;
+    s.sigma_y = 2.0;
+    s.seed = std::uint64_t(1 + e);
+    pairs.push_back(generate_pair(s));
+  }
+  std::vector<FramePairRef> refs;
+  for (const SynthPair& p : pairs) refs.push_back({&p.a, &p.b});
+  PivSettings ps;
+  ps.window = 64;
+  ps.overlap = 0.5;
+  ps.dt = 1;
+  ps.magnification = 1;
+  ps.threads = 1;
+  for (auto _ : st) benchmark::DoNotOptimize(analyse_ensemble(refs, ps));
+  st.counters["pairs_per_s"] = benchmark::Counter(double(st.iterations()) * k, benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_Ensemble512)->Arg(1)->Arg(4)->Arg(16)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -91,32 +91,64 @@ int main(int argc, char** argv) {
     const char* name;
     double d, n;
   };
-  // Both displacement-variance estimators on the same pairs: conv (default) and width (eqs. 2.12-2.13).
+  // Both displacement-variance estimators on the same pairs: conv (default) and width (eqs. 2.12-2.13),
+  // single pairs; then the convolution fit on ensembles of kEnsemble pairs (planes summed per window).
+  constexpr int kEnsemble = 16;
   for (const Config cfg : {Config{"sparse", 4.0, 20.0}, Config{"dense", 6.0, 50.0}}) {
     std::ofstream t2(out / fmt::format("theta_error_{}.csv", cfg.name));
     t2 << "sigma_x2_px2,sigma_y2_px2,true_x2,true_y2,conv_x2,conv_y2,conv_rel_error,conv_rms_rel_error_"
           "window,"
           "conv_valid,width_x2,width_y2,width_rel_error,width_rms_rel_error_window,width_valid\n";
-    std::vector<std::vector<double>> map_tc(s2.size(), std::vector<double>(s2.size())), map_tw = map_tc;
+    std::ofstream t3(out / fmt::format("theta_error_{}_ensemble.csv", cfg.name));
+    t3 << "sigma_x2_px2,sigma_y2_px2,pairs,true_x2,true_y2,conv_x2,conv_y2,conv_rel_error,conv_rms_rel_error_"
+          "window,conv_valid,windows\n";
+    std::vector<std::vector<double>> map_tc(s2.size(), std::vector<double>(s2.size())), map_tw = map_tc,
+                                                                                        map_te = map_tc;
     for (std::size_t i = 0; i < s2.size(); ++i)
       for (std::size_t j = 0; j < s2.size(); ++j) {
         const GaussianTestResult c = gaussian_test(s2[j], s2[i], cfg.d, cfg.n, 64, PeakFit::kLeastSquares,
                                                    quick ? 1 : 2, 21, ThetaMethod::kConvolution);
         const GaussianTestResult w = gaussian_test(s2[j], s2[i], cfg.d, cfg.n, 64, PeakFit::kLeastSquares,
                                                    quick ? 1 : 2, 21, ThetaMethod::kWidth);
+        const GaussianTestResult e = gaussian_test(s2[j], s2[i], cfg.d, cfg.n, 64, PeakFit::kLeastSquares, 1,
+                                                   21, ThetaMethod::kConvolution, quick ? 4 : kEnsemble, 8);
         map_tc[i][j] = std::abs(c.theta_rel_error);
         map_tw[i][j] = std::abs(w.theta_rel_error);
+        map_te[i][j] = std::abs(e.theta_rel_error);
         t2 << fmt::format(
             "{},{},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.3f},{:.4f},{:.4f},{:.4f},{:.4f},{:.3f}\n",
             s2[j], s2[i], c.true_x2, c.true_y2, c.sigma_d_x2, c.sigma_d_y2, c.theta_rel_error,
             c.rms_rel_error_window, c.valid_fraction, w.sigma_d_x2, w.sigma_d_y2, w.theta_rel_error,
             w.rms_rel_error_window, w.valid_fraction);
+        t3 << fmt::format("{},{},{},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.3f},{}\n", s2[j], s2[i],
+                          quick ? 4 : kEnsemble, e.true_x2, e.true_y2, e.sigma_d_x2, e.sigma_d_y2,
+                          e.theta_rel_error, e.rms_rel_error_window, e.valid_fraction, e.windows);
         t2.flush();
-        std::cerr << fmt::format("{} ({}, {}): conv {:+.3f} width {:+.3f}\n", cfg.name, s2[j], s2[i],
-                                 c.theta_rel_error, w.theta_rel_error);
+        t3.flush();
+        std::cerr << fmt::format(
+            "{} ({}, {}): conv {:+.3f} width {:+.3f} ensemble {:+.3f} (window rms {:.3f})\n", cfg.name, s2[j],
+            s2[i], c.theta_rel_error, w.theta_rel_error, e.theta_rel_error, e.rms_rel_error_window);
       }
     heatmap((out / fmt::format("theta_rel_error_{}.png", cfg.name)).string(), map_tc, 0.0, 0.5);
     heatmap((out / fmt::format("theta_rel_error_{}_width.png", cfg.name)).string(), map_tw, 0.0, 0.5);
+    heatmap((out / fmt::format("theta_rel_error_{}_ensemble.png", cfg.name)).string(), map_te, 0.0, 0.5);
+  }
+  // 3. Bias versus ensemble size (the finite-sample bias of single pairs, docs/piv.md): 64 windows per
+  // point, window-centre truth pooled over the pairs.
+  {
+    std::ofstream t4(out / "theta_bias_vs_ensemble.csv");
+    t4 << "config,sigma_x2_px2,sigma_y2_px2,pairs,conv_rel_error,conv_rms_rel_error_window,conv_valid\n";
+    const std::vector<int> sizes = quick ? std::vector<int>{1, 4} : std::vector<int>{1, 2, 4, 8, 16, 32};
+    for (const Config cfg : {Config{"sparse", 4.0, 20.0}, Config{"dense", 6.0, 50.0}})
+      for (const auto& [ax, ay] : {std::pair{0.5, 0.5}, std::pair{2.0, 10.0}})
+        for (int k : sizes) {
+          const GaussianTestResult e = gaussian_test(ax, ay, cfg.d, cfg.n, 64, PeakFit::kLeastSquares, 1, 31,
+                                                     ThetaMethod::kConvolution, k, 8);
+          t4 << fmt::format("{},{},{},{},{:.4f},{:.4f},{:.3f}\n", cfg.name, ax, ay, k, e.theta_rel_error,
+                            e.rms_rel_error_window, e.valid_fraction);
+          t4.flush();
+          std::cerr << fmt::format("{} ({}, {}) K {}: {:+.3f}\n", cfg.name, ax, ay, k, e.theta_rel_error);
+        }
   }
   std::cout << "wrote " << out.string() << "\n";
   return 0;

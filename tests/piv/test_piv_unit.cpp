@@ -1,11 +1,13 @@
 // Unit tests of the PIV algorithms, image I/O, snapshot schema and command-line errors.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 
 #include "mlfb/core/error.hpp"
+#include "mlfb/core/verify.hpp"
 #include "mlfb/piv/cli.hpp"
 #include "mlfb/piv/conv_fit.hpp"
 #include "mlfb/piv/correlate.hpp"
@@ -188,6 +190,95 @@ TEST(PivCorrelator, MaskOverlapCorrection) {
       ++used;
     }
   EXPECT_GT(used, 50);
+}
+
+// Search-area correlation: the window of A correlated with B enlarged by N/2 on each side equals the direct
+// sum sum_{u in W} a(u) B(u + s) / N^2 over the whole frame B (no loss of pairs), F_I = 1, and the
+// ensemble finish of one pair leaves it unchanged.
+TEST(PivCorrelator, SearchAreaEqualsDirectSum) {
+  const int n = 16, size = 64, x0 = 24, y0 = 20, h = n / 2, w = 2 * h + 1;
+  std::vector<double> fa(std::size_t(size) * size), fb(fa.size());
+  for (std::size_t i = 0; i < fa.size(); ++i) {
+    fa[i] = std::sin(0.37 * double(i)) + 0.2 * std::cos(0.011 * double(i * i % 977));
+    fb[i] = std::cos(0.23 * double(i)) - 0.3 * std::sin(0.017 * double(i * i % 613));
+  }
+  auto at = [&](const std::vector<double>& f, int x, int y) {
+    return f[std::size_t(y) * size + std::size_t(x)];
+  };
+  std::vector<double> wa(std::size_t(n) * n), wb(wa.size()), ea(std::size_t(4 * n * n)), eb(ea.size());
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x) {
+      wa[std::size_t(y) * n + x] = at(fa, x0 + x, y0 + y);
+      wb[std::size_t(y) * n + x] = at(fb, x0 + x, y0 + y);
+    }
+  for (int y = 0; y < 2 * n; ++y)
+    for (int x = 0; x < 2 * n; ++x) {
+      ea[std::size_t(y) * 2 * n + x] = at(fa, x0 - h + x, y0 - h + y);
+      eb[std::size_t(y) * 2 * n + x] = at(fb, x0 - h + x, y0 - h + y);
+    }
+  const Correlator c(n, true);
+  auto ws = c.workspace();
+  Correlator::WindowInput in;
+  in.a = wa.data();
+  in.b = wb.data();
+  in.area_a = ea.data();
+  in.area_b = eb.data();
+  Correlator::RawPlanes raw;
+  c.correlate_raw(*ws, in, raw);
+  Correlator::Planes p;
+  finish_planes(raw, true, 0.25, p);
+  double worst = 0, scale = 0;
+  for (int sy = -h; sy <= h; ++sy)
+    for (int sx = -h; sx <= h; ++sx) {
+      double cross = 0, auto_a = 0;
+      for (int y = 0; y < n; ++y)
+        for (int x = 0; x < n; ++x) {
+          cross += at(fa, x0 + x, y0 + y) * at(fb, x0 + x + sx, y0 + y + sy);
+          auto_a += at(fa, x0 + x, y0 + y) * at(fa, x0 + x + sx, y0 + y + sy);
+        }
+      cross /= double(n) * n;
+      auto_a /= double(n) * n;
+      const std::size_t i = std::size_t(sy + h) * w + std::size_t(sx + h);
+      ASSERT_EQ(raw.fi_cross[i], 1.0);
+      ASSERT_TRUE(p.usable_cross[i]);
+      worst = std::max({worst, std::abs(p.cross[i] - cross), std::abs(p.auto_a[i] - auto_a)});
+      scale = std::max(scale, std::abs(cross));
+    }
+  // FFT round-off only: 1e-12 of the largest value.
+  EXPECT_LT(worst, 1e-12 * scale);
+}
+
+// Ensemble correlation is the ratio of summed planes: a pair counted twice gives the planes, and so the
+// field, of the single pair (sum R_hat / sum F_I = R_hat / F_I); with bias correction off the sum is
+// divided by the number of pairs.
+TEST(PivAnalyse, EnsembleOfIdenticalPairsEqualsSinglePair) {
+  SynthSettings s;
+  s.width = s.height = 128;
+  s.window = 32;
+  s.diameter = 4.0;
+  s.density = 15;
+  s.gaussian = true;
+  s.sigma_x = 1.0;
+  s.sigma_y = 0.7;
+  const SynthPair p = generate_pair(s);
+  for (bool bias : {true, false}) {
+    PivSettings ps;
+    ps.window = 32;
+    ps.overlap = 0.0;
+    ps.dt = 1.0;
+    ps.magnification = 1.0;
+    ps.bias_correction = bias;
+    const PivField one = analyse_pair(p.a, p.b, ps);
+    const PivField two = analyse_ensemble({{&p.a, &p.b}, {&p.a, &p.b}}, ps);
+    EXPECT_EQ(two.pairs, 2);
+    ASSERT_EQ(one.windows.size(), two.windows.size());
+    for (std::size_t k = 0; k < one.windows.size(); ++k) {
+      EXPECT_EQ(one.windows[k].flags, two.windows[k].flags);
+      EXPECT_NEAR(one.windows[k].sigma_d_x2, two.windows[k].sigma_d_x2, 1e-9);
+      EXPECT_NEAR(one.windows[k].sigma_d_y2, two.windows[k].sigma_d_y2, 1e-9);
+      EXPECT_NEAR(one.windows[k].dx, two.windows[k].dx, 1e-9);
+    }
+  }
 }
 
 // Uniform displacement of a synthetic pair is recovered (thesis 2.3.2).
@@ -388,4 +479,32 @@ TEST(PivCli, BadInputWritesNothing) {
   // A non-empty output directory is not overwritten without --force.
   EXPECT_EQ(run_cli({"analyse", a, b, "--window", "32", "--dt", "1", "--magnification", "1", "--out", out}),
             2);
+}
+
+// Command line: --ensemble over a list of pairs writes one field whose summary names the pairs.
+TEST(PivCli, EnsembleOverPairList) {
+  const fs::path d = temp_dir("cli_ensemble");
+  std::ofstream list(d / "pairs.txt");
+  for (int k = 0; k < 3; ++k) {
+    SynthSettings s;
+    s.width = s.height = 96;
+    s.window = 32;
+    s.seed = std::uint64_t(10 + k);
+    s.dx = 0.4;
+    const SynthPair p = generate_pair(s);
+    write_png((d / ("a" + std::to_string(k) + ".png")).string(), p.a);
+    write_png((d / ("b" + std::to_string(k) + ".png")).string(), p.b);
+    list << "a" << k << ".png b" << k << ".png\n";
+  }
+  list.close();
+  const std::string out = (d / "out").string();
+  ASSERT_EQ(run_cli({"analyse", "--pairs", (d / "pairs.txt").string(), "--ensemble", "--window", "32", "--dt",
+                     "1", "--magnification", "1", "--out", out}),
+            0);
+  std::ifstream in(fs::path(out) / "summary.json");
+  const mlfb::Json j = mlfb::Json::parse(in);
+  EXPECT_EQ(j["settings"]["ensemble_pairs"].get<int>(), 3);
+  // Uniform displacement 0.4 px: the pooled peak is at the imposed displacement (0.05 px, piv_uniform).
+  EXPECT_NEAR(j["dx_px"].get<double>(), 0.4, 0.05);
+  EXPECT_FALSE(fs::exists(fs::path(out) / "pair_0000"));
 }

@@ -56,6 +56,38 @@ TEST(PivVerify, GaussianThetaAnisotropic) {
       "piv_gaussian", {{"sigma_x2", "10"}, {"sigma_y2", "0.5"}, {"min_valid", "0.5"}, {"theta", "width"}});
   EXPECT_GT(std::abs(w["metrics"]["theta_rel_error"].get<double>()), 0.1) << w.dump(2);
 }
+// Ensemble correlation (16 pairs, planes summed per window) removes the finite-sample bias of single
+// pairs (same settings, one pair: +8.2%, docs/piv.md) and the noise of wide distributions. Measured (seed
+// 1, 64 windows): sparse (0.5, 0.5) px^2 +0.2% (per-window RMS 4.6%, standard error 0.6%), dense +-0.2%
+// (4.4%), sparse (2, 10) px^2 -0.6% (57 windows, RMS 11.7%, standard error 1.5%). Tolerance 4% (5% for
+// the wide case): the goal's 10% less room for 2-3 standard errors, and tight enough to fail on the
+// single-pair bias.
+TEST(PivVerify, GaussianThetaEnsembleSmallVariance) {
+  expect_pass("piv_gaussian", {{"sigma_x2", "0.5"},
+                               {"sigma_y2", "0.5"},
+                               {"ensemble", "16"},
+                               {"repeats", "1"},
+                               {"tol_rel", "0.04"},
+                               {"min_valid", "0.9"}});
+}
+TEST(PivVerify, GaussianThetaEnsembleDense) {
+  expect_pass("piv_gaussian", {{"sigma_x2", "0.5"},
+                               {"sigma_y2", "0.5"},
+                               {"diameter", "6"},
+                               {"density", "50"},
+                               {"ensemble", "16"},
+                               {"repeats", "1"},
+                               {"tol_rel", "0.04"},
+                               {"min_valid", "0.9"}});
+}
+TEST(PivVerify, GaussianThetaEnsembleWideAnisotropic) {
+  expect_pass("piv_gaussian", {{"sigma_x2", "2"},
+                               {"sigma_y2", "10"},
+                               {"ensemble", "16"},
+                               {"repeats", "1"},
+                               {"tol_rel", "0.05"},
+                               {"min_valid", "0.8"}});
+}
 TEST(PivVerify, RenderedBed) {
   expect_pass("piv_render");
 }

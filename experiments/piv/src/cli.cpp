@@ -32,6 +32,7 @@ struct AnalyseOptions {
   std::string theta = "conv";
   double particle_diameter = 0, particle_density = 0;
   bool no_baseline = false, no_zero_pad = false, no_bias = false, no_mask = false;
+  bool ensemble = false;
   std::string out;
   bool force = false;
 };
@@ -55,6 +56,8 @@ void add_piv_options(CLI::App* c, AnalyseOptions& o) {
       ->capture_default_str();
   c->add_flag("--no-baseline", o.no_baseline, "least squares: do not remove the local negative pedestal");
   c->add_flag("--no-zero-pad", o.no_zero_pad, "no 50% zero-padding (circular FFT correlation)");
+  c->add_flag("--search-area", o.s.search_area,
+              "correlate each window of A with the window enlarged by N/2 in B (no loss of pairs, F_I = 1)");
   c->add_flag("--no-bias-correction", o.no_bias, "do not divide by the in-plane overlap F_I");
   c->add_flag("--no-mask", o.no_mask, "do not exclude background pixels (plain eq. 2.3 normalisation)");
   c->add_option("--background", o.s.background, "background intensity [counts] (default: 2nd percentile)");
@@ -146,9 +149,45 @@ std::vector<FramePair> collect_pairs(const AnalyseOptions& o) {
   return pairs;
 }
 
+// Ensemble correlation: all pairs' planes summed per window, one field (docs/piv.md).
+int run_analyse_ensemble(const AnalyseOptions& o, const std::vector<FramePair>& pairs) {
+  std::vector<Image> frames;
+  frames.reserve(2 * pairs.size());
+  Json list = Json::array();
+  for (const FramePair& p : pairs) {
+    frames.push_back(read_image(p.a, p.page_a));
+    frames.push_back(read_image(p.b, p.page_b));
+    const Image &a = frames[frames.size() - 2], &b = frames.back();
+    MLFB_CHECK(a.width == b.width && a.height == b.height,
+               "frame sizes differ: '{}' is {} x {} px, '{}' is {} x {} px", p.a, a.width, a.height, p.b,
+               b.width, b.height);
+    MLFB_CHECK(a.width == frames.front().width && a.height == frames.front().height,
+               "--ensemble: '{}' is {} x {} px, the first frame {} x {} px; all pairs need one size", p.a,
+               a.width, a.height, frames.front().width, frames.front().height);
+    list.push_back(Json{{"frame_a", p.a}, {"frame_b", p.b}, {"page_a", p.page_a}, {"page_b", p.page_b}});
+  }
+  std::vector<FramePairRef> refs;
+  for (std::size_t k = 0; k < pairs.size(); ++k) refs.push_back({&frames[2 * k], &frames[2 * k + 1]});
+  const PivField field = analyse_ensemble(refs, o.s);
+  const Json meta{{"ensemble_pairs", list},
+                  {"pair_count", pairs.size()},
+                  {"image_width_px", frames.front().width},
+                  {"image_height_px", frames.front().height}};
+  write_analysis(o.out, field, meta, o.force);
+  const Json s = summary_json(field);
+  std::cout << fmt::format(
+      "mlfb-piv: ensemble of {} pairs: {} windows valid, {} rejected; dx {:.4f} px, dy {:.4f} px, theta "
+      "{:.6g} "
+      "{}\n",
+      pairs.size(), s["valid_windows"].get<int>(), s["rejected_windows"].get<int>(), s["dx_px"].get<double>(),
+      s["dy_px"].get<double>(), s["theta"].get<double>(), s["theta_units"].get<std::string>());
+  return 0;
+}
+
 int run_analyse(AnalyseOptions& o) {
   finish_piv_options(o);
   const auto pairs = collect_pairs(o);
+  if (o.ensemble) return run_analyse_ensemble(o, pairs);
   // Everything is read and analysed before anything is written.
   std::vector<PivField> fields;
   std::vector<Json> metas;
@@ -241,6 +280,9 @@ int run_cli(const std::vector<std::string>& args_in) {
   an->add_option("--last", ao.last, "last index of --pattern");
   an->add_option("--out", ao.out, "output directory")->required();
   an->add_flag("--force", ao.force, "overwrite a non-empty output directory");
+  an->add_flag("--ensemble", ao.ensemble,
+               "ensemble correlation: sum every window's correlation planes over all pairs before the fits "
+               "(one field; a statistically steady flow)");
   add_piv_options(an, ao);
 
   SynthSettings ss;

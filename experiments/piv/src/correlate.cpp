@@ -321,7 +321,11 @@ class Correlator::Workspace {
         fb(fftw_alloc_complex(nc)),
         fma(fftw_alloc_complex(nc)),
         fmb(fftw_alloc_complex(nc)),
-        prod(fftw_alloc_complex(nc)) {}
+        prod(fftw_alloc_complex(nc)),
+        fae(fftw_alloc_complex(nc)),
+        fbe(fftw_alloc_complex(nc)),
+        fmae(fftw_alloc_complex(nc)),
+        fmbe(fftw_alloc_complex(nc)) {}
   ~Workspace() {
     fftw_free(real);
     fftw_free(fa);
@@ -329,6 +333,10 @@ class Correlator::Workspace {
     fftw_free(fma);
     fftw_free(fmb);
     fftw_free(prod);
+    fftw_free(fae);
+    fftw_free(fbe);
+    fftw_free(fmae);
+    fftw_free(fmbe);
   }
   Workspace(const Workspace&) = delete;
   Workspace& operator=(const Workspace&) = delete;
@@ -337,6 +345,7 @@ class Correlator::Workspace {
   std::size_t nc;
   double* real;
   fftw_complex *fa, *fb, *fma, *fmb, *prod;
+  fftw_complex *fae, *fbe, *fmae, *fmbe;  // search areas and their masks
 };
 
 namespace {
@@ -486,6 +495,138 @@ void Correlator::correlate(Workspace& ws, const std::vector<double>& a, const st
   bias_correct(out.auto_b, &fi, n_, h, bias_correction, min_overlap, out.usable_b);
 }
 
+namespace {
+
+// Copies an n x n block into the p x p FFT buffer at offset (off, off), zero elsewhere.
+template <class T>
+void load_block(double* real, int p, const T* src, int n, int off) {
+  std::fill(real, real + std::size_t(p) * std::size_t(p), 0.0);
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x)
+      real[std::size_t(y + off) * std::size_t(p) + std::size_t(x + off)] =
+          double(src[std::size_t(y) * n + x]);
+}
+
+}  // namespace
+
+void Correlator::RawPlanes::add(const RawPlanes& o) {
+  if (pairs == 0) {
+    *this = o;
+    return;
+  }
+  MLFB_CHECK(o.half == half, "ensemble: planes of half-width {} and {} cannot be summed", half, o.half);
+  for (auto [dst, src] :
+       {std::pair{&cross, &o.cross}, std::pair{&auto_a, &o.auto_a}, std::pair{&auto_b, &o.auto_b},
+        std::pair{&fi_cross, &o.fi_cross}, std::pair{&fi_a, &o.fi_a}, std::pair{&fi_b, &o.fi_b}})
+    for (std::size_t i = 0; i < dst->size(); ++i) (*dst)[i] += (*src)[i];
+  pairs += o.pairs;
+}
+
+void Correlator::correlate_raw(Workspace& ws, const WindowInput& in, RawPlanes& out) const {
+  const auto fwd = static_cast<fftw_plan>(plan_forward_);
+  const auto bwd = static_cast<fftw_plan>(plan_backward_);
+  const int h = n_ / 2, w = 2 * h + 1;
+  const bool search = in.area_a != nullptr && in.area_b != nullptr;
+  MLFB_CHECK(!search || p_ == 2 * n_, "search-area correlation needs zero padding (FFT of 2 x {} px)", n_);
+  out.half = h;
+  out.pairs = 1;
+  // FFTW transforms are unnormalised: inverse(forward(x)) = P^2 x. R_hat has the 1/N^2 of eq. 2.3.
+  const double scale = 1.0 / (double(p_) * p_ * double(n_) * n_);
+  // Search areas: the window sits at offset N/2 of the 2N x 2N buffer that holds the area, so the circular
+  // correlation sum_u a(u) area(u + s) has no wrap-around for |s| <= N/2 and every pixel of the window has
+  // its partner at every shift (no loss of pairs, Keane & Adrian 1992).
+  const int off = search ? n_ / 2 : 0;
+  load_block(ws.real, p_, in.a, n_, off);
+  fftw_execute_dft_r2c(fwd, ws.real, ws.fa);
+  load_block(ws.real, p_, in.b, n_, off);
+  fftw_execute_dft_r2c(fwd, ws.real, ws.fb);
+  const fftw_complex* pa = ws.fa;  // partner frames of the correlations
+  const fftw_complex* pb = ws.fb;
+  if (search) {
+    load_block(ws.real, p_, in.area_a, p_, 0);
+    fftw_execute_dft_r2c(fwd, ws.real, ws.fae);
+    load_block(ws.real, p_, in.area_b, p_, 0);
+    fftw_execute_dft_r2c(fwd, ws.real, ws.fbe);
+    pa = ws.fae;
+    pb = ws.fbe;
+  }
+  auto run = [&](const fftw_complex* f1, const fftw_complex* f2, double sc, std::vector<double>& dst) {
+    cross_spectrum(f1, f2, ws.prod, ws.nc);
+    fftw_execute_dft_c2r(bwd, ws.prod, ws.real);
+    extract(ws.real, p_, h, sc, dst);
+  };
+  run(ws.fa, pb, scale, out.cross);
+  run(ws.fa, pa, scale, out.auto_a);
+  run(ws.fb, pb, scale, out.auto_b);
+
+  // In-plane overlap F_I of the particle regions (counts rounded to remove FFT round-off, / N^2).
+  const bool full = in.mask_a == nullptr && in.mask_b == nullptr &&
+                    (!search || (in.mask_area_a == nullptr && in.mask_area_b == nullptr));
+  const std::size_t nw = std::size_t(w) * std::size_t(w);
+  if (full) {
+    // Full regions: eq. 2.5 for windows; 1 for search areas inside the image.
+    out.fi_cross.resize(nw);
+    for (int sy = -h; sy <= h; ++sy)
+      for (int sx = -h; sx <= h; ++sx)
+        out.fi_cross[std::size_t(sy + h) * w + std::size_t(sx + h)] =
+            search ? 1.0 : (1.0 - std::abs(sx) / double(n_)) * (1.0 - std::abs(sy) / double(n_));
+    out.fi_a = out.fi_cross;
+    out.fi_b = out.fi_cross;
+    return;
+  }
+  const std::vector<std::uint8_t> ones(std::size_t(p_) * std::size_t(p_), 1);
+  const std::uint8_t* ma = in.mask_a ? in.mask_a : ones.data();
+  const std::uint8_t* mb = in.mask_b ? in.mask_b : ones.data();
+  load_block(ws.real, p_, ma, n_, off);
+  fftw_execute_dft_r2c(fwd, ws.real, ws.fma);
+  load_block(ws.real, p_, mb, n_, off);
+  fftw_execute_dft_r2c(fwd, ws.real, ws.fmb);
+  const fftw_complex* qa = ws.fma;
+  const fftw_complex* qb = ws.fmb;
+  if (search) {
+    load_block(ws.real, p_, in.mask_area_a ? in.mask_area_a : ones.data(), p_, 0);
+    fftw_execute_dft_r2c(fwd, ws.real, ws.fmae);
+    load_block(ws.real, p_, in.mask_area_b ? in.mask_area_b : ones.data(), p_, 0);
+    fftw_execute_dft_r2c(fwd, ws.real, ws.fmbe);
+    qa = ws.fmae;
+    qb = ws.fmbe;
+  }
+  const double mscale = 1.0 / (double(p_) * p_);
+  auto overlap = [&](const fftw_complex* f1, const fftw_complex* f2, std::vector<double>& dst) {
+    run(f1, f2, mscale, dst);
+    for (double& v : dst) v = std::round(v) / (double(n_) * n_);
+  };
+  overlap(ws.fma, qb, out.fi_cross);
+  overlap(ws.fma, qa, out.fi_a);
+  overlap(ws.fmb, qb, out.fi_b);
+}
+
+void finish_planes(const Correlator::RawPlanes& raw, bool bias_correction, double min_overlap,
+                   Correlator::Planes& out) {
+  const int h = raw.half, w = 2 * h + 1;
+  const std::size_t c = std::size_t(h) * std::size_t(w) + std::size_t(h);
+  out.half = h;
+  // Eq. 2.4 for sums over pairs: R = sum R_hat / sum F_I (each pair's R_hat has the expectation
+  // F_I R, so the ratio of the sums is the pooled estimate); shifts with little overlap are not used.
+  auto one = [&](const std::vector<double>& r, const std::vector<double>& fi, std::vector<double>& dst,
+                 std::vector<std::uint8_t>& usable, std::vector<double>* weight) {
+    const double f0 = fi[c];
+    dst.assign(r.size(), 0.0);
+    usable.assign(r.size(), 0);
+    if (weight) weight->assign(r.size(), 0.0);
+    for (std::size_t i = 0; i < r.size(); ++i) {
+      const double f = fi[i];
+      if (!(f > 0.0) || f < min_overlap * f0) continue;
+      usable[i] = 1;
+      dst[i] = bias_correction ? r[i] / f : r[i] / double(std::max(raw.pairs, 1));
+      if (weight) (*weight)[i] = bias_correction ? f / f0 : 1.0;
+    }
+  };
+  one(raw.cross, raw.fi_cross, out.cross, out.usable_cross, &out.overlap_cross);
+  one(raw.auto_a, raw.fi_a, out.auto_a, out.usable_a, nullptr);
+  one(raw.auto_b, raw.fi_b, out.auto_b, out.usable_b, nullptr);
+}
+
 void correlate_direct(const std::vector<double>& a, const std::vector<double>& b, int n, bool bias_correction,
                       double min_overlap, Correlator::Planes& out) {
   const int h = n / 2, w = 2 * h + 1;
@@ -630,54 +771,219 @@ void median_test(PivField& f, double threshold, double eps) {
   for (std::size_t k = 0; k < add.size(); ++k) f.windows[k].flags |= add[k];
 }
 
+namespace {
+
+// Background, particle threshold and particle-region masks of one frame pair (thesis 2.4.4).
+struct PairRegions {
+  double background = 0, threshold = 0;
+  int radius = 0;
+  std::vector<std::uint8_t> region_a, region_b;
+};
+
+PairRegions pair_regions(const Image& a, const Image& b, const PivSettings& s) {
+  PairRegions pr;
+  const int n = s.window, w = a.width, h = a.height;
+  pr.background = s.background >= 0.0 ? s.background : percentile(a, b, 0.02);
+  const double top = percentile(a, b, 0.995);
+  pr.threshold = s.mask_threshold >= 0.0 ? s.mask_threshold : 0.1 * std::max(top - pr.background, 0.0);
+  if (!s.mask_background) return pr;
+  const auto pa = threshold_map(a, pr.background, pr.threshold);
+  const auto pb = threshold_map(b, pr.background, pr.threshold);
+  if (s.mask_radius >= 0) {
+    pr.radius = s.mask_radius;
+  } else {
+    // Closing radius: the mean particle spacing, from the number of particle blobs in frame A.
+    const int blobs = std::max(1, count_components(pa, w, h));
+    const double spacing = std::sqrt(double(w) * h / blobs);
+    pr.radius = std::clamp(int(std::ceil(spacing)), 2, std::max(2, n));
+  }
+  pr.region_a = particle_region(pa, w, h, pr.radius);
+  pr.region_b = particle_region(pb, w, h, pr.radius);
+  return pr;
+}
+
+// Per-thread buffers of the window preparation.
+struct WindowBuffers {
+  std::vector<double> wa, wb, ea, eb;
+  std::vector<std::uint8_t> ma, mb, mea, meb;
+};
+
+// Intensity normalisation of one window (eq. 2.3): subtract the mean. With background masking (thesis
+// 2.4.4) the background is subtracted, the mean is taken over the particle region only and pixels outside
+// the region are set to zero, so they act as zero-padding and do not correlate. The search area (the
+// window enlarged by n/2 on each side) gets the window's normalisation; pixels outside the image are 0
+// and outside its mask. Returns the number of region pixels in the window; `area_full` tells whether the
+// whole search area lies inside the image and the region.
+long prepare_window(const Image& im, const std::vector<std::uint8_t>& region, const PivSettings& s,
+                    double background, int x0, int y0, std::vector<double>& out,
+                    std::vector<std::uint8_t>& mask, std::vector<double>* area,
+                    std::vector<std::uint8_t>* area_mask, bool& area_full) {
+  const int n = s.window, w = im.width;
+  out.resize(std::size_t(n) * n);
+  mask.resize(std::size_t(n) * n);
+  double sum = 0.0;
+  long count = 0;
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x) {
+      const std::size_t gi = std::size_t(y0 + y) * w + std::size_t(x0 + x), li = std::size_t(y) * n + x;
+      const std::uint8_t in = s.mask_background ? region[gi] : 1;
+      mask[li] = in;
+      if (in) {
+        sum += double(im.pixels[gi]) - background;
+        ++count;
+      }
+    }
+  const double mean = count > 0 ? sum / double(count) : 0.0;
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x) {
+      const std::size_t gi = std::size_t(y0 + y) * w + std::size_t(x0 + x), li = std::size_t(y) * n + x;
+      out[li] = mask[li] ? double(im.pixels[gi]) - background - mean : 0.0;
+    }
+  area_full = true;
+  if (!area) return count;
+  const int p = 2 * n, e0x = x0 - n / 2, e0y = y0 - n / 2;
+  area->assign(std::size_t(p) * p, 0.0);
+  area_mask->assign(std::size_t(p) * p, 0);
+  for (int y = 0; y < p; ++y)
+    for (int x = 0; x < p; ++x) {
+      const int gx = e0x + x, gy = e0y + y;
+      if (gx < 0 || gy < 0 || gx >= im.width || gy >= im.height) {
+        area_full = false;
+        continue;
+      }
+      const std::size_t gi = std::size_t(gy) * w + std::size_t(gx), li = std::size_t(y) * p + x;
+      const std::uint8_t in = s.mask_background ? region[gi] : 1;
+      if (!in) {
+        area_full = false;
+        continue;
+      }
+      (*area_mask)[li] = 1;
+      (*area)[li] = double(im.pixels[gi]) - background - mean;
+    }
+  return count;
+}
+
+// Peak fits, sigma_ac, the displacement variance and theta of one window from its (finished) planes.
+void fit_window(const Correlator::Planes& planes, const PivSettings& s, const ConvolutionFit* conv,
+                ConvolutionFit::Workspace* cws, WindowResult& r) {
+  const PeakFitResult pc = fit_peak(planes.cross, planes.usable_cross, planes.half, s.fit, s.fit_fraction,
+                                    true, s.local_baseline, &planes.overlap_cross);
+  const PeakFitResult pa =
+      fit_peak(planes.auto_a, planes.usable_a, planes.half, s.fit, s.fit_fraction, false, s.local_baseline);
+  const PeakFitResult pb =
+      fit_peak(planes.auto_b, planes.usable_b, planes.half, s.fit, s.fit_fraction, false, s.local_baseline);
+  r.peak_ratio = pc.search_height > 0
+                     ? std::min(1000.0, pc.search_height / std::max(pc.second, 1e-3 * pc.search_height))
+                     : 0.0;
+  if (!pc.ok || (!pa.ok && !pb.ok)) {
+    r.flags |= kFlagFitFailed;
+    return;
+  }
+  if (pc.used_1d || pa.used_1d || pb.used_1d) r.flags |= kFlagFit1D;
+  r.dx = pc.xc;
+  r.dy = pc.yc;
+  r.sigma_cc_x2 = pc.sx2;
+  r.sigma_cc_y2 = pc.sy2;
+  r.sigma_cc_xy = pc.sxy;
+  const int na = int(pa.ok) + int(pb.ok);
+  r.sigma_ac_x2 = ((pa.ok ? pa.sx2 : 0.0) + (pb.ok ? pb.sx2 : 0.0)) / na;
+  r.sigma_ac_y2 = ((pa.ok ? pa.sy2 : 0.0) + (pb.ok ? pb.sy2 : 0.0)) / na;
+  // Eqs. 2.12-2.13: the displacement variance is what the cross-correlation peak has beyond the
+  // particle-image (autocorrelation) width.
+  r.sigma_d_x2 = r.sigma_cc_x2 - r.sigma_ac_x2;
+  r.sigma_d_y2 = r.sigma_cc_y2 - r.sigma_ac_y2;
+  if (conv) {
+    // Whole-peak fit: R_cc = a [R_aa * G_S](s - mu) + b with R_aa the autocorrelation of frame A
+    // (conv_fit.hpp). Frame A, not the mean of both: the cross-correlation's pair terms are frame-A
+    // pair vectors x_j - x_i shifted by the displacement d_j, which is independent of them, whereas the
+    // pair vectors of frame B contain the displacements (the mean of both underestimates dense beds'
+    // sigma_d^2 by a third, docs/piv.md). Frame B is the fallback when A's peak cannot be fitted.
+    const bool use_a = pa.ok;
+    const std::vector<double>& auto_ref = use_a ? planes.auto_a : planes.auto_b;
+    const std::vector<std::uint8_t>& auto_usable = use_a ? planes.usable_a : planes.usable_b;
+    ConvFitStart start;
+    start.xc = pc.xc;
+    start.yc = pc.yc;
+    start.sx2 = r.sigma_d_x2;
+    start.sy2 = r.sigma_d_y2;
+    start.sac_x2 = use_a ? pa.sx2 : pb.sx2;
+    start.sac_y2 = use_a ? pa.sy2 : pb.sy2;
+    const ConvFitResult cf = conv->fit(*cws, planes.cross, planes.usable_cross, auto_ref, auto_usable, start);
+    if (cf.ok) {
+      // The fitted mean uses the whole peak: 1.5-2.5x lower RMS error than the peak fit (docs/piv.md).
+      r.dx = cf.xc;
+      r.dy = cf.yc;
+      r.sigma_d_x2 = cf.sx2;
+      r.sigma_d_y2 = cf.sy2;
+      r.sigma_d_xy = cf.sxy;
+    } else {
+      r.flags |= kFlagConvFallback;
+    }
+  }
+  if (r.sigma_d_x2 < 0 || r.sigma_d_y2 < 0) r.flags |= kFlagNegativeVariance;
+  const double m2 = s.magnification * s.magnification;
+  const double mass = s.particle_mass > 0.0 ? s.particle_mass : 1.0;
+  r.u = r.dx * s.magnification / s.dt;
+  r.v = r.dy * s.magnification / s.dt;
+  // Eqs. 2.14-2.17 with the magnification M in m/px entering squared: theta_x = m <v_x'^2> =
+  // m M^2 sigma_d,x^2 / dt^2; eq. 2.18 theta = (theta_x + theta_y) / 2.
+  r.theta_x = mass * m2 * r.sigma_d_x2 / (s.dt * s.dt);
+  r.theta_y = mass * m2 * r.sigma_d_y2 / (s.dt * s.dt);
+  r.theta = 0.5 * (r.theta_x + r.theta_y);
+}
+
+}  // namespace
+
 PivField analyse_pair(const Image& a, const Image& b, const PivSettings& s) {
-  MLFB_CHECK(a.width == b.width && a.height == b.height,
-             "frame sizes differ: A is {} x {} px, B is {} x {} px", a.width, a.height, b.width, b.height);
-  check_settings(s, a.width, a.height);
+  return analyse_ensemble({FramePairRef{&a, &b}}, s);
+}
+
+PivField analyse_ensemble(const std::vector<FramePairRef>& pairs, const PivSettings& s) {
+  MLFB_CHECK(!pairs.empty(), "analyse: no image pairs given");
+  const Image& a0 = *pairs.front().a;
+  for (const FramePairRef& p : pairs) {
+    MLFB_CHECK(p.a->width == p.b->width && p.a->height == p.b->height,
+               "frame sizes differ: A is {} x {} px, B is {} x {} px", p.a->width, p.a->height, p.b->width,
+               p.b->height);
+    MLFB_CHECK(p.a->width == a0.width && p.a->height == a0.height,
+               "ensemble: all pairs need the same frame size ({} x {} px), one is {} x {} px", a0.width,
+               a0.height, p.a->width, p.a->height);
+  }
+  check_settings(s, a0.width, a0.height);
+  MLFB_CHECK(!s.search_area || s.zero_pad,
+             "the search-area correlation needs zero padding (drop --no-zero-pad "
+             "or add --no-search-area)");
   PivField f;
   f.settings = s;
-  const int n = s.window, w = a.width, h = a.height;
+  f.pairs = int(pairs.size());
+  const int n = s.window, w = a0.width, h = a0.height;
   f.step = std::max(1, int(std::lround(n * (1.0 - s.overlap))));
   f.nx = (w - n) / f.step + 1;
   f.ny = (h - n) / f.step + 1;
   f.windows.resize(std::size_t(f.nx) * std::size_t(f.ny));
 
-  f.background = s.background >= 0.0 ? s.background : percentile(a, b, 0.02);
-  const double top = percentile(a, b, 0.995);
-  f.mask_threshold = s.mask_threshold >= 0.0 ? s.mask_threshold : 0.1 * std::max(top - f.background, 0.0);
-
-  std::vector<std::uint8_t> region_a, region_b;
-  if (s.mask_background) {
-    const auto pa = threshold_map(a, f.background, f.mask_threshold);
-    const auto pb = threshold_map(b, f.background, f.mask_threshold);
-    if (s.mask_radius >= 0) {
-      f.mask_radius = s.mask_radius;
-    } else {
-      // Closing radius: the mean particle spacing, from the number of particle blobs in frame A.
-      const int blobs = std::max(1, count_components(pa, w, h));
-      const double spacing = std::sqrt(double(w) * h / blobs);
-      f.mask_radius = std::clamp(int(std::ceil(spacing)), 2, std::max(2, n));
-    }
-    region_a = particle_region(pa, w, h, f.mask_radius);
-    region_b = particle_region(pb, w, h, f.mask_radius);
-  }
+  std::vector<PairRegions> regions;
+  regions.reserve(pairs.size());
+  for (const FramePairRef& p : pairs) regions.push_back(pair_regions(*p.a, *p.b, s));
+  f.background = regions.front().background;
+  f.mask_threshold = regions.front().threshold;
+  f.mask_radius = regions.front().radius;
 
   const Correlator corr(n, s.zero_pad);  // plans created before the parallel region
   std::unique_ptr<ConvolutionFit> conv;
   if (s.theta == ThetaMethod::kConvolution) conv = std::make_unique<ConvolutionFit>(n / 2);
   const int threads = s.threads > 0 ? s.threads : omp_get_max_threads();
-  const double m2 = s.magnification * s.magnification;
-  const double mass = s.particle_mass > 0.0 ? s.particle_mass : 1.0;
   const long total = long(f.windows.size());
+  const long full = long(n) * n;
 
 #pragma omp parallel num_threads(threads)
   {
     auto ws = corr.workspace();
     ConvolutionFit::WorkspacePtr cws;
     if (conv) cws = conv->workspace();
+    Correlator::RawPlanes raw, sum;
     Correlator::Planes planes;
-    std::vector<double> wa(std::size_t(n) * n), wb(std::size_t(n) * n);
-    std::vector<std::uint8_t> ma(std::size_t(n) * n), mb(std::size_t(n) * n);
+    WindowBuffers buf;
 #pragma omp for schedule(dynamic, 4)
     for (long k = 0; k < total; ++k) {
       const int i = int(k % f.nx), j = int(k / f.nx);
@@ -685,105 +991,37 @@ PivField analyse_pair(const Image& a, const Image& b, const PivSettings& s) {
       WindowResult& r = f.windows[std::size_t(k)];
       r.x = x0 + 0.5 * n - 0.5;
       r.y = y0 + 0.5 * n - 0.5;
-      // Intensity normalisation: subtract the mean (eq. 2.3). With background masking (thesis 2.4.4) the
-      // background is subtracted, the mean is taken over the particle region only and pixels outside the
-      // region are set to zero, so they act as zero-padding and do not correlate.
-      auto prepare = [&](const Image& im, const std::vector<std::uint8_t>& region, std::vector<double>& out,
-                         std::vector<std::uint8_t>& mask, long& count) {
-        double sum = 0.0;
-        count = 0;
-        for (int y = 0; y < n; ++y)
-          for (int x = 0; x < n; ++x) {
-            const std::size_t gi = std::size_t(y0 + y) * w + std::size_t(x0 + x), li = std::size_t(y) * n + x;
-            const std::uint8_t in = s.mask_background ? region[gi] : 1;
-            mask[li] = in;
-            if (in) {
-              sum += double(im.pixels[gi]) - f.background;
-              ++count;
-            }
-          }
-        const double mean = count > 0 ? sum / double(count) : 0.0;
-        for (int y = 0; y < n; ++y)
-          for (int x = 0; x < n; ++x) {
-            const std::size_t gi = std::size_t(y0 + y) * w + std::size_t(x0 + x), li = std::size_t(y) * n + x;
-            out[li] = mask[li] ? double(im.pixels[gi]) - f.background - mean : 0.0;
-          }
-      };
-      long ca = 0, cb = 0;
-      prepare(a, region_a, wa, ma, ca);
-      prepare(b, region_b, wb, mb, cb);
-      const long full = long(n) * n;
-      r.mask_fraction = double(std::min(ca, cb)) / double(full);
+      sum.pairs = 0;
+      double mask_sum = 0.0;
+      for (std::size_t q = 0; q < pairs.size(); ++q) {
+        const PairRegions& pr = regions[q];
+        bool full_a = true, full_b = true;
+        const long ca = prepare_window(*pairs[q].a, pr.region_a, s, pr.background, x0, y0, buf.wa, buf.ma,
+                                       s.search_area ? &buf.ea : nullptr, &buf.mea, full_a);
+        const long cb = prepare_window(*pairs[q].b, pr.region_b, s, pr.background, x0, y0, buf.wb, buf.mb,
+                                       s.search_area ? &buf.eb : nullptr, &buf.meb, full_b);
+        mask_sum += double(std::min(ca, cb)) / double(full);
+        Correlator::WindowInput in;
+        in.a = buf.wa.data();
+        in.b = buf.wb.data();
+        in.mask_a = ca == full ? nullptr : buf.ma.data();
+        in.mask_b = cb == full ? nullptr : buf.mb.data();
+        if (s.search_area) {
+          in.area_a = buf.ea.data();
+          in.area_b = buf.eb.data();
+          in.mask_area_a = full_a ? nullptr : buf.mea.data();
+          in.mask_area_b = full_b ? nullptr : buf.meb.data();
+        }
+        corr.correlate_raw(*ws, in, raw);
+        sum.add(raw);
+      }
+      r.mask_fraction = mask_sum / double(pairs.size());
       if (r.mask_fraction < s.min_mask_fraction) {
         r.flags |= kFlagEmpty;
         continue;
       }
-      const bool full_masks = ca == full && cb == full;
-      corr.correlate(*ws, wa, wb, full_masks ? nullptr : &ma, full_masks ? nullptr : &mb, s.bias_correction,
-                     s.min_overlap, planes);
-      const PeakFitResult pc = fit_peak(planes.cross, planes.usable_cross, planes.half, s.fit, s.fit_fraction,
-                                        true, s.local_baseline, &planes.overlap_cross);
-      const PeakFitResult pa = fit_peak(planes.auto_a, planes.usable_a, planes.half, s.fit, s.fit_fraction,
-                                        false, s.local_baseline);
-      const PeakFitResult pb = fit_peak(planes.auto_b, planes.usable_b, planes.half, s.fit, s.fit_fraction,
-                                        false, s.local_baseline);
-      r.peak_ratio = pc.search_height > 0
-                         ? std::min(1000.0, pc.search_height / std::max(pc.second, 1e-3 * pc.search_height))
-                         : 0.0;
-      if (!pc.ok || (!pa.ok && !pb.ok)) {
-        r.flags |= kFlagFitFailed;
-        continue;
-      }
-      if (pc.used_1d || pa.used_1d || pb.used_1d) r.flags |= kFlagFit1D;
-      r.dx = pc.xc;
-      r.dy = pc.yc;
-      r.sigma_cc_x2 = pc.sx2;
-      r.sigma_cc_y2 = pc.sy2;
-      r.sigma_cc_xy = pc.sxy;
-      const int na = int(pa.ok) + int(pb.ok);
-      r.sigma_ac_x2 = ((pa.ok ? pa.sx2 : 0.0) + (pb.ok ? pb.sx2 : 0.0)) / na;
-      r.sigma_ac_y2 = ((pa.ok ? pa.sy2 : 0.0) + (pb.ok ? pb.sy2 : 0.0)) / na;
-      // Eqs. 2.12-2.13: the displacement variance is what the cross-correlation peak has beyond the
-      // particle-image (autocorrelation) width.
-      r.sigma_d_x2 = r.sigma_cc_x2 - r.sigma_ac_x2;
-      r.sigma_d_y2 = r.sigma_cc_y2 - r.sigma_ac_y2;
-      if (conv) {
-        // Whole-peak fit: R_cc = a [R_aa * G_S](s - mu) + b with R_aa the autocorrelation of frame A
-        // (conv_fit.hpp). Frame A, not the mean of both: the cross-correlation's pair terms are frame-A
-        // pair vectors x_j - x_i shifted by the displacement d_j, which is independent of them, whereas the
-        // pair vectors of frame B contain the displacements (the mean of both underestimates dense beds'
-        // sigma_d^2 by a third, docs/piv.md). Frame B is the fallback when A's peak cannot be fitted.
-        const bool use_a = pa.ok;
-        const std::vector<double>& auto_ref = use_a ? planes.auto_a : planes.auto_b;
-        const std::vector<std::uint8_t>& auto_usable = use_a ? planes.usable_a : planes.usable_b;
-        ConvFitStart start;
-        start.xc = pc.xc;
-        start.yc = pc.yc;
-        start.sx2 = r.sigma_d_x2;
-        start.sy2 = r.sigma_d_y2;
-        start.sac_x2 = use_a ? pa.sx2 : pb.sx2;
-        start.sac_y2 = use_a ? pa.sy2 : pb.sy2;
-        const ConvFitResult cf =
-            conv->fit(*cws, planes.cross, planes.usable_cross, auto_ref, auto_usable, start);
-        if (cf.ok) {
-          // The fitted mean uses the whole peak: 1.5-2.5x lower RMS error than the peak fit (docs/piv.md).
-          r.dx = cf.xc;
-          r.dy = cf.yc;
-          r.sigma_d_x2 = cf.sx2;
-          r.sigma_d_y2 = cf.sy2;
-          r.sigma_d_xy = cf.sxy;
-        } else {
-          r.flags |= kFlagConvFallback;
-        }
-      }
-      if (r.sigma_d_x2 < 0 || r.sigma_d_y2 < 0) r.flags |= kFlagNegativeVariance;
-      r.u = r.dx * s.magnification / s.dt;
-      r.v = r.dy * s.magnification / s.dt;
-      // Eqs. 2.14-2.17 with the magnification M in m/px entering squared: theta_x = m <v_x'^2> =
-      // m M^2 sigma_d,x^2 / dt^2; eq. 2.18 theta = (theta_x + theta_y) / 2.
-      r.theta_x = mass * m2 * r.sigma_d_x2 / (s.dt * s.dt);
-      r.theta_y = mass * m2 * r.sigma_d_y2 / (s.dt * s.dt);
-      r.theta = 0.5 * (r.theta_x + r.theta_y);
+      finish_planes(sum, s.bias_correction, s.min_overlap, planes);
+      fit_window(planes, s, conv.get(), cws.get(), r);
     }
   }
   for (WindowResult& r : f.windows)

@@ -49,6 +49,8 @@ Json summary_json(const PivField& f) {
                    {"fit_fraction", s.fit_fraction},
                    {"local_baseline", s.local_baseline},
                    {"zero_pad", s.zero_pad},
+                   {"search_area", s.search_area},
+                   {"ensemble_pairs", f.pairs},
                    {"bias_correction", s.bias_correction},
                    {"mask_background", s.mask_background},
                    {"background_counts", f.background},

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include "mlfb/piv/synth.hpp"
 
@@ -56,23 +57,31 @@ UniformTestResult uniform_test(double diameter, double density, PeakFit fit, int
 }
 
 GaussianTestResult gaussian_test(double sx2, double sy2, double diameter, double density, int window,
-                                 PeakFit fit, int repeats, std::uint64_t seed, ThetaMethod theta) {
+                                 PeakFit fit, int repeats, std::uint64_t seed, ThetaMethod theta,
+                                 int ensemble, int tiles, bool search_area) {
   GaussianTestResult out;
   double mx = 0, my = 0, tx = 0, ty = 0, se = 0;
   long n = 0, total = 0;
   for (int k = 0; k < repeats; ++k) {
-    SynthSettings s;
-    s.window = window;
-    s.width = s.height = 8 * window;
-    s.diameter = diameter;
-    s.density = density;
-    s.gaussian = true;
-    s.sigma_x = std::sqrt(sx2);
-    s.sigma_y = std::sqrt(sy2);
-    s.dx = 0.05 * (k % 11);
-    s.dy = 0.05 * ((3 * k + 5) % 11);
-    s.seed = seed + std::uint64_t(k);
-    const SynthPair p = generate_pair(s);
+    // One ensemble: `ensemble` independent pairs of the same (steady) displacement statistics.
+    std::vector<SynthPair> pairs;
+    pairs.reserve(std::size_t(ensemble));
+    for (int e = 0; e < ensemble; ++e) {
+      SynthSettings s;
+      s.window = window;
+      s.width = s.height = tiles * window;
+      s.diameter = diameter;
+      s.density = density;
+      s.gaussian = true;
+      s.sigma_x = std::sqrt(sx2);
+      s.sigma_y = std::sqrt(sy2);
+      s.dx = 0.05 * (k % 11);
+      s.dy = 0.05 * ((3 * k + 5) % 11);
+      s.seed = seed + std::uint64_t(k) + 1000u * std::uint64_t(e);
+      pairs.push_back(generate_pair(s));
+    }
+    std::vector<FramePairRef> refs;
+    for (const SynthPair& p : pairs) refs.push_back({&p.a, &p.b});
     PivSettings ps;
     ps.window = window;
     ps.overlap = 0.0;
@@ -80,19 +89,32 @@ GaussianTestResult gaussian_test(double sx2, double sy2, double diameter, double
     ps.theta = theta;
     ps.dt = 1.0;
     ps.magnification = 1.0;
-    const PivField f = analyse_pair(p.a, p.b, ps);
+    ps.search_area = search_area;
+    const PivField f = analyse_ensemble(refs, ps);
     for (const WindowResult& w : f.windows) {
       ++total;
       if (!w.valid()) continue;
+      // Truth: the pooled sample of all pairs' particles whose frame-A centre lies in the window, variance
+      // about the pooled mean (1/n), which is the displacement distribution the summed planes hold.
       const double x0 = w.x - 0.5 * window, y0 = w.y - 0.5 * window;
-      const DisplacementStats st = displacement_stats(p, x0, y0, x0 + window, y0 + window);
-      if (st.count < 2) continue;
+      double c = 0, sx = 0, sy = 0, sxx = 0, syy = 0;
+      for (const SynthPair& p : pairs) {
+        const DisplacementStats st = displacement_stats(p, x0, y0, x0 + window, y0 + window);
+        const double m = double(st.count);
+        c += m;
+        sx += m * st.dx;
+        sy += m * st.dy;
+        sxx += m * (st.var_x + st.dx * st.dx);
+        syy += m * (st.var_y + st.dy * st.dy);
+      }
+      if (c < 2) continue;
+      const double var_x = sxx / c - (sx / c) * (sx / c), var_y = syy / c - (sy / c) * (sy / c);
       ++n;
       mx += w.sigma_d_x2;
       my += w.sigma_d_y2;
-      tx += st.var_x;
-      ty += st.var_y;
-      const double tt = st.var_x + st.var_y;
+      tx += var_x;
+      ty += var_y;
+      const double tt = var_x + var_y;
       if (tt > 0) se += std::pow((w.sigma_d_x2 + w.sigma_d_y2 - tt) / tt, 2);
     }
   }
@@ -107,6 +129,7 @@ GaussianTestResult gaussian_test(double sx2, double sy2, double diameter, double
     out.rms_rel_error_window = std::sqrt(se / double(n));
   }
   out.valid_fraction = total > 0 ? double(n) / double(total) : 0.0;
+  out.windows = int(n);
   return out;
 }
 

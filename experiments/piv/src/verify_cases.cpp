@@ -42,14 +42,14 @@ VerifyResult run_gaussian(const VerifyParams& p) {
   const double tol = p.number("tol_rel", 0.0, 10.0);
   const PeakFit fit = parse_peak_fit(p.choice("fit", {"lsq", "3point"}));
   const ThetaMethod theta = parse_theta_method(p.choice("theta", {"conv", "width"}));
+  const int ensemble = int(p.integer("ensemble", 1, 64));
   const GaussianTestResult r = gaussian_test(sx2, sy2, d, dens, window, fit, int(p.integer("repeats", 1, 20)),
-                                             std::uint64_t(p.integer("seed", 0, 1000000)), theta);
+                                             std::uint64_t(p.integer("seed", 0, 1000000)), theta, ensemble,
+                                             int(p.integer("tiles", 2, 16)));
   VerifyResult v;
-  v.metrics = {{"sigma_d_x2_px2", r.sigma_d_x2},
-               {"sigma_d_y2_px2", r.sigma_d_y2},
-               {"theta_rel_error", r.theta_rel_error},
-               {"rms_rel_error_per_window", r.rms_rel_error_window},
-               {"valid_fraction", r.valid_fraction}};
+  v.metrics = {{"sigma_d_x2_px2", r.sigma_d_x2},       {"sigma_d_y2_px2", r.sigma_d_y2},
+               {"theta_rel_error", r.theta_rel_error}, {"rms_rel_error_per_window", r.rms_rel_error_window},
+               {"valid_fraction", r.valid_fraction},   {"windows", r.windows}};
   const double min_valid = p.number("min_valid", 0.0, 1.0);
   v.reference = {{"true_sigma_x2_px2", r.true_x2},
                  {"true_sigma_y2_px2", r.true_y2},
@@ -249,7 +249,9 @@ const VerifyRegistrar kGaussian{
                 {"window", "64", "window [px]"},
                 {"fit", "lsq", "peak fit"},
                 {"theta", "conv", "displacement variance: conv (convolution fit) or width (eqs. 2.12-2.13)"},
-                {"repeats", "2", "image pairs"},
+                {"repeats", "2", "analyses (each of `ensemble` pairs)"},
+                {"ensemble", "1", "pairs per analysis, correlation planes summed (1: single pairs)"},
+                {"tiles", "8", "windows per image side"},
                 {"seed", "1", "random seed"},
                 {"tol_rel", "0.15", "pass if |relative theta error| is below"},
                 {"min_valid", "0.8", "pass only if at least this fraction of windows is valid"}},

@@ -51,14 +51,18 @@ struct PivSettings {
   double overlap = 0.5;                           ///< fractional overlap of neighbouring windows [0, 0.9]
   PeakFit fit = PeakFit::kLeastSquares;           ///< peak interpolation
   ThetaMethod theta = ThetaMethod::kConvolution;  ///< displacement-variance estimator
-  double fit_fraction = 0.5;     ///< least squares uses points above this fraction of the peak (thesis 2.2.3)
-  bool local_baseline = true;    ///< least squares: remove the local negative pedestal before the fit
-  bool zero_pad = true;          ///< 50% zero border around each window before the FFT (thesis 2.4.4)
-  bool bias_correction = true;   ///< divide by the in-plane overlap F_I (eqs. 2.4-2.5)
-  bool mask_background = true;   ///< exclude background pixels (thesis 2.4.4 inhomogeneous windows)
-  double background = -1.0;      ///< background intensity [counts]; < 0: 2nd percentile of both frames
-  double mask_threshold = -1.0;  ///< particle pixels exceed background by this [counts]; < 0: 10% of range
-  int mask_radius = -1;          ///< closing radius of the particle-region mask [px]; < 0: from spacing
+  double fit_fraction = 0.5;   ///< least squares uses points above this fraction of the peak (thesis 2.2.3)
+  bool local_baseline = true;  ///< least squares: remove the local negative pedestal before the fit
+  bool zero_pad = true;        ///< 50% zero border around each window before the FFT (thesis 2.4.4)
+  /// Correlate the window of frame A with the window enlarged by N/2 on each side in frame B (and, for the
+  /// kernel, in frame A): no in-plane loss of pairs, F_I = 1 inside the image (Keane & Adrian 1992).
+  /// Needs zero_pad.
+  bool search_area = false;
+  bool bias_correction = true;      ///< divide by the in-plane overlap F_I (eqs. 2.4-2.5)
+  bool mask_background = true;      ///< exclude background pixels (thesis 2.4.4 inhomogeneous windows)
+  double background = -1.0;         ///< background intensity [counts]; < 0: 2nd percentile of both frames
+  double mask_threshold = -1.0;     ///< particle pixels exceed background by this [counts]; < 0: 10% of range
+  int mask_radius = -1;             ///< closing radius of the particle-region mask [px]; < 0: from spacing
   double min_mask_fraction = 0.05;  ///< windows with less particle region are flagged empty
   double min_overlap = 0.25;        ///< correlation values where F_I is below this are not used
   double peak_ratio_min = 1.2;      ///< validation: minimum peak-to-second-peak ratio
@@ -145,6 +149,31 @@ class Correlator {
                  const std::vector<std::uint8_t>* mask_a, const std::vector<std::uint8_t>* mask_b,
                  bool bias_correction, double min_overlap, Planes& out) const;
 
+  /// Uncorrected correlation planes (eq. 2.3 with its 1/N^2) and the in-plane overlap F_I of each plane
+  /// (fraction of the N^2 pixel pairs at shift s inside both particle regions); sums over image pairs are
+  /// the ensemble correlation (finish_planes divides the sums).
+  struct RawPlanes {
+    int half = 0;                               ///< shifts -half..half on each axis
+    std::vector<double> cross, auto_a, auto_b;  ///< (2 half+1)^2 values of R_hat
+    std::vector<double> fi_cross, fi_a, fi_b;   ///< F_I of each plane
+    int pairs = 0;                              ///< image pairs summed
+    /// Adds another pair's planes (same window size).
+    void add(const RawPlanes& o);
+  };
+  /// Input of correlate_raw: the normalised window of each frame (window*window values, zero outside the
+  /// particle region) and, for the search-area correlation, the same frame over the window enlarged by
+  /// window/2 on each side ((2 window)^2 values, zero outside the region and the image). Null masks are
+  /// full; null search areas give the windowed correlation of correlate().
+  struct WindowInput {
+    const double *a = nullptr, *b = nullptr;                            ///< windows of frames A and B
+    const std::uint8_t *mask_a = nullptr, *mask_b = nullptr;            ///< their region masks (null: full)
+    const double *area_a = nullptr, *area_b = nullptr;                  ///< search areas (null: windowed)
+    const std::uint8_t *mask_area_a = nullptr, *mask_area_b = nullptr;  ///< their masks (null: full)
+  };
+  /// Correlates one window: cross = window A with (search area or window) B, autocorrelations window A
+  /// with area A and window B with area B. Needs zero padding when search areas are given.
+  void correlate_raw(Workspace& ws, const WindowInput& in, RawPlanes& out) const;
+
   /// Window side [px].
   int window() const { return n_; }
   /// FFT size [px].
@@ -155,6 +184,11 @@ class Correlator {
   void* plan_forward_;
   void* plan_backward_;
 };
+
+/// Bias-corrected planes R = sum R_hat / sum F_I (eqs. 2.4-2.5) from (summed) raw planes; shifts where
+/// F_I < min_overlap F_I[0] are not used. Without bias correction R = sum R_hat / pairs.
+void finish_planes(const Correlator::RawPlanes& raw, bool bias_correction, double min_overlap,
+                   Correlator::Planes& out);
 
 /// Direct (non-FFT) correlation of the same window pair, for verification and as a speed baseline:
 /// fills `out` like Correlator::correlate (same normalisation and bias correction, full masks).
@@ -167,7 +201,8 @@ struct PivField {
   int step = 0;                       ///< window spacing [px]
   double background = 0;              ///< background intensity used [counts]
   double mask_threshold = 0;          ///< particle threshold used [counts above background]
-  int mask_radius = 0;                ///< closing radius used [px]
+  int mask_radius = 0;                ///< closing radius used [px] (first pair of an ensemble)
+  int pairs = 1;                      ///< image pairs whose planes were summed (ensemble correlation)
   PivSettings settings;               ///< the settings used
   std::vector<WindowResult> windows;  ///< nx*ny results, row-major (row j, column i)
   /// Number of valid windows.
@@ -179,6 +214,17 @@ struct PivField {
 /// Analyses frame pair (a, b). Throws InputError for mismatched sizes, bad settings or windows larger
 /// than the image.
 PivField analyse_pair(const Image& a, const Image& b, const PivSettings& settings);
+
+/// One frame pair of an ensemble (not owned).
+struct FramePairRef {
+  const Image* a = nullptr;  ///< frame A
+  const Image* b = nullptr;  ///< frame B
+};
+/// Ensemble correlation (Meinhart, Wereley & Santiago 2000, Exp. Fluids 29 "correlation averaging"): the
+/// raw planes of each window are summed over all pairs before the peak and convolution fits, so each
+/// window's displacement distribution is the pooled one of all pairs (a statistically steady flow). One
+/// pair gives analyse_pair. Throws InputError like analyse_pair.
+PivField analyse_ensemble(const std::vector<FramePairRef>& pairs, const PivSettings& settings);
 
 /// Applies the normalised median test (Westerweel & Scarano 2005, Exp. Fluids 39) to a field in place,
 /// setting kFlagMedian on outliers; neighbours already rejected are not used.

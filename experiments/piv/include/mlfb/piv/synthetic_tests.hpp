@@ -28,11 +28,15 @@ struct GaussianTestResult {
   double theta_rel_error = 0;             ///< (theta_measured - theta_true) / theta_true, theta ~ (x2 + y2)/2
   double rms_rel_error_window = 0;        ///< RMS over windows of the per-window relative theta error
   double valid_fraction = 0;              ///< valid / all windows
+  int windows = 0;                        ///< valid windows compared
 };
-/// Runs the Gaussian test for displacement variances (sx2, sy2) [px^2].
+/// Runs the Gaussian test for displacement variances (sx2, sy2) [px^2]: `repeats` analyses, each of
+/// `ensemble` pairs (ensemble correlation, analyse_ensemble; 1: single pairs) of tiles x tiles windows.
+/// With ensembles the truth is the pooled sample of the pairs' particles in each window.
 GaussianTestResult gaussian_test(double sx2, double sy2, double diameter, double density, int window,
                                  PeakFit fit, int repeats = 2, std::uint64_t seed = 1,
-                                 ThetaMethod theta = ThetaMethod::kConvolution);
+                                 ThetaMethod theta = ThetaMethod::kConvolution, int ensemble = 1,
+                                 int tiles = 8, bool search_area = false);
 
 /// Window side used for a (diameter, density) pair: the smallest multiple of 16 (>= 32 px) where the
 /// particle images cover at most 25% of the window.
