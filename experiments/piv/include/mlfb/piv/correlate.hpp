@@ -220,10 +220,11 @@ struct FramePairRef {
   const Image* a = nullptr;  ///< frame A
   const Image* b = nullptr;  ///< frame B
 };
-/// Ensemble correlation (Meinhart, Wereley & Santiago 2000, Exp. Fluids 29 "correlation averaging"): the
-/// raw planes of each window are summed over all pairs before the peak and convolution fits, so each
-/// window's displacement distribution is the pooled one of all pairs (a statistically steady flow). One
-/// pair gives analyse_pair. Throws InputError like analyse_pair.
+/// Ensemble correlation (correlation averaging: Meinhart, Wereley & Santiago 2000, J. Fluids Eng. 122;
+/// Westerweel, Geelhoed & Lindken 2004, Exp. Fluids 37): the raw planes of each window are summed over all
+/// pairs before the peak and convolution fits, so each window's displacement distribution is the pooled
+/// one of all pairs (a statistically steady flow). One pair gives analyse_pair. Throws InputError like
+/// analyse_pair.
 PivField analyse_ensemble(const std::vector<FramePairRef>& pairs, const PivSettings& settings);
 
 /// Applies the normalised median test (Westerweel & Scarano 2005, Exp. Fluids 39) to a field in place,
