@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <sstream>
 
 #include "mlfb/core/command.hpp"
@@ -467,10 +468,50 @@ int run_cli(const std::vector<std::string>& args_in) {
           }
         }
         write_text_atomic((fs::path(render_out) / "compare.csv").string(), cmp);
+        // Bias map (PIV theta / the particles' theta - 1 per valid window) and the bias by height: one row of
+        // windows per line, height of the window centre above the bottom of the bed.
+        std::vector<double> rel(field.windows.size(), std::numeric_limits<double>::quiet_NaN());
+        std::string rows =
+            "row,z_m,windows,theta_true_mean,theta_piv_mean,mean_relative_bias,ratio_of_means\n";
+        Json by_height = Json::array();
+        for (int j = 0; j < field.ny; ++j) {
+          double tp = 0, tt = 0, rb = 0;
+          int nw = 0;
+          for (int i = 0; i < field.nx; ++i) {
+            const std::size_t k = std::size_t(j) * field.nx + std::size_t(i);
+            if (k >= rp.truth.size()) continue;
+            const WindowTruth& t = rp.truth[k];
+            const WindowResult& w = field.windows[k];
+            if (!w.valid() || !(t.theta > 0)) continue;
+            rel[k] = (w.theta - t.theta) / t.theta;
+            tp += w.theta;
+            tt += t.theta;
+            rb += rel[k];
+            ++nw;
+          }
+          const double z =
+              snap.domain_max[2] - (field.windows[std::size_t(j) * field.nx].y + 0.5) * rs.magnification;
+          const double mean_bias = nw ? rb / nw : std::numeric_limits<double>::quiet_NaN();
+          const double ratio = nw && tt > 0 ? tp / tt - 1.0 : std::numeric_limits<double>::quiet_NaN();
+          rows += fmt::format("{},{:.5f},{},{:.6g},{:.6g},{:.4f},{:.4f}\n", j, z, nw, nw ? tt / nw : 0.0,
+                              nw ? tp / nw : 0.0, mean_bias, ratio);
+          if (nw)
+            by_height.push_back(Json{{"row", j},
+                                     {"z_m", z},
+                                     {"windows", nw},
+                                     {"theta_true_mean", tt / nw},
+                                     {"theta_piv_mean", tp / nw},
+                                     {"mean_relative_bias", mean_bias},
+                                     {"ratio_of_means_minus_1", ratio}});
+        }
+        write_text_atomic((fs::path(render_out) / "bias_by_height.csv").string(), rows);
+        fs::create_directories(fs::path(render_out) / "plots");
+        write_bias_map((fs::path(render_out) / "plots" / "theta_bias.png").string(), field, rel, 1.0);
         meta["compare"] = {{"windows", n},
                            {"mean_relative_theta_bias", n ? bias / n : 0.0},
                            {"mean_abs_relative_theta_error", n ? abs_rel / n : 0.0},
                            {"piv", summary_json(field)}};
+        meta["bias_by_height"] = by_height;
       }
       write_text_atomic((fs::path(render_out) / "truth.json").string(), meta.dump(2) + "\n");
       std::cout << fmt::format("mlfb-piv: rendered {} particles into {}\n", rp.drawn, render_out);

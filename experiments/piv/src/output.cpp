@@ -233,6 +233,39 @@ void write_theta_map(const std::string& path, const PivField& f, int width, int 
   fs::rename(tmp, path);
 }
 
+void write_bias_map(const std::string& path, const PivField& f, const std::vector<double>& bias,
+                    double range) {
+  MLFB_CHECK(bias.size() == f.windows.size(), "bias map: {} values for {} windows", bias.size(),
+             f.windows.size());
+  MLFB_CHECK(range > 0, "bias map: range {} must be > 0", range);
+  const int width = f.nx * f.step + 8, height = f.ny * f.step + 14;
+  std::vector<unsigned char> rgb(std::size_t(width) * std::size_t(height) * 3, 255);
+  // Diverging scale: t in [-1, 1] -> blue (0, 0, 255) .. white .. red (255, 0, 0).
+  auto diverging = [](double t) {
+    t = std::clamp(t, -1.0, 1.0);
+    const auto c = static_cast<unsigned char>(255.0 * (1.0 - std::abs(t)));
+    return t < 0 ? std::array<unsigned char, 3>{c, c, 255} : std::array<unsigned char, 3>{255, c, c};
+  };
+  auto put = [&](int x, int y, std::array<unsigned char, 3> c) {
+    if (x < 0 || y < 0 || x >= width || y >= height) return;
+    std::copy(c.begin(), c.end(), rgb.begin() + std::ptrdiff_t((std::size_t(y) * width + x) * 3));
+  };
+  for (int j = 0; j < f.ny; ++j)
+    for (int i = 0; i < f.nx; ++i) {
+      const double b = bias[std::size_t(j) * f.nx + i];
+      const std::array<unsigned char, 3> c =
+          std::isfinite(b) ? diverging(b / range) : std::array<unsigned char, 3>{150, 150, 150};
+      // One pixel of white between blocks.
+      for (int y = 0; y < f.step - 1; ++y)
+        for (int x = 0; x < f.step - 1; ++x) put(4 + i * f.step + x, 4 + j * f.step + y, c);
+    }
+  for (int y = height - 6; y < height; ++y)
+    for (int x = 0; x < width; ++x) put(x, y, diverging(2.0 * x / std::max(1, width - 1) - 1.0));
+  const std::string tmp = path + ".tmp.png";
+  write_png_rgb(tmp, width, height, rgb);
+  fs::rename(tmp, path);
+}
+
 void write_analysis(const std::string& dir, const PivField& f, const Json& meta, bool force) {
   prepare_output_dir(dir, force);
   fs::create_directories(fs::path(dir) / "plots");

@@ -31,4 +31,10 @@ void write_text_atomic(const std::string& path, const std::string& text);
 /// vectors in white; `width` x `height` is the image size in pixels.
 void write_theta_map(const std::string& path, const PivField& field, int width, int height);
 
+/// Map of a per-window relative bias (e.g. PIV theta / true theta - 1), one block of step x step px per
+/// window: blue (-`range`) through white (0) to red (+`range`), windows with a NaN value grey; a colour bar
+/// of the same scale along the bottom 6 rows. `bias` has one value per window of `field`.
+void write_bias_map(const std::string& path, const PivField& field, const std::vector<double>& bias,
+                    double range);
+
 }  // namespace mlfb::piv
