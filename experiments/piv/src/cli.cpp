@@ -471,8 +471,10 @@ int run_cli(const std::vector<std::string>& args_in) {
         // Bias map (PIV theta / the particles' theta - 1 per valid window) and the bias by height: one row of
         // windows per line, height of the window centre above the bottom of the bed.
         std::vector<double> rel(field.windows.size(), std::numeric_limits<double>::quiet_NaN());
+        std::vector<double> log_ratio = rel;
         std::string rows =
-            "row,z_m,windows,theta_true_mean,theta_piv_mean,mean_relative_bias,ratio_of_means\n";
+            "row,z_m,windows,theta_true_mean,theta_piv_mean,mean_difference,mean_relative_bias,ratio_of_"
+            "means\n";
         Json by_height = Json::array();
         for (int j = 0; j < field.ny; ++j) {
           double tp = 0, tt = 0, rb = 0;
@@ -484,6 +486,8 @@ int run_cli(const std::vector<std::string>& args_in) {
             const WindowResult& w = field.windows[k];
             if (!w.valid() || !(t.theta > 0)) continue;
             rel[k] = (w.theta - t.theta) / t.theta;
+            // log10 of the ratio; a PIV theta <= 0 (noise, kept unclipped) maps to the scale's lower end.
+            log_ratio[k] = w.theta > 0 ? std::log10(w.theta / t.theta) : -2.0;
             tp += w.theta;
             tt += t.theta;
             rb += rel[k];
@@ -493,20 +497,24 @@ int run_cli(const std::vector<std::string>& args_in) {
               snap.domain_max[2] - (field.windows[std::size_t(j) * field.nx].y + 0.5) * rs.magnification;
           const double mean_bias = nw ? rb / nw : std::numeric_limits<double>::quiet_NaN();
           const double ratio = nw && tt > 0 ? tp / tt - 1.0 : std::numeric_limits<double>::quiet_NaN();
-          rows += fmt::format("{},{:.5f},{},{:.6g},{:.6g},{:.4f},{:.4f}\n", j, z, nw, nw ? tt / nw : 0.0,
-                              nw ? tp / nw : 0.0, mean_bias, ratio);
+          rows +=
+              fmt::format("{},{:.5f},{},{:.6g},{:.6g},{:.6g},{:.4f},{:.4f}\n", j, z, nw, nw ? tt / nw : 0.0,
+                          nw ? tp / nw : 0.0, nw ? (tp - tt) / nw : 0.0, mean_bias, ratio);
           if (nw)
             by_height.push_back(Json{{"row", j},
                                      {"z_m", z},
                                      {"windows", nw},
                                      {"theta_true_mean", tt / nw},
                                      {"theta_piv_mean", tp / nw},
+                                     {"mean_difference", (tp - tt) / nw},
                                      {"mean_relative_bias", mean_bias},
                                      {"ratio_of_means_minus_1", ratio}});
         }
         write_text_atomic((fs::path(render_out) / "bias_by_height.csv").string(), rows);
         fs::create_directories(fs::path(render_out) / "plots");
         write_bias_map((fs::path(render_out) / "plots" / "theta_bias.png").string(), field, rel, 1.0);
+        write_bias_map((fs::path(render_out) / "plots" / "theta_log_ratio.png").string(), field, log_ratio,
+                       2.0);
         meta["compare"] = {{"windows", n},
                            {"mean_relative_theta_bias", n ? bias / n : 0.0},
                            {"mean_abs_relative_theta_error", n ? abs_rel / n : 0.0},
