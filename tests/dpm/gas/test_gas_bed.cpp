@@ -25,18 +25,7 @@ TEST(DpmGasBed, FluidisedBedCarriesItsWeight) {
   cfg.pair = {pp};
   cfg.domain_min = {0.0, 0.0, 0.0};
   cfg.domain_max = {W, H, D};
-  const char* names[6] = {"x_low", "x_high", "distributor", "top", "z_low", "z_high"};
-  for (int f = 0; f < 6; ++f) {
-    Wall w;
-    w.name = names[f];
-    const auto ax = static_cast<std::size_t>(f / 2);
-    w.normal = {0.0, 0.0, 0.0};
-    w.normal[ax] = (f % 2 == 0) ? 1.0 : -1.0;
-    w.point = {0.0, 0.0, 0.0};
-    w.point[ax] = (f % 2 == 0) ? 0.0 : cfg.domain_max[ax];
-    w.params = {pw};
-    cfg.walls.push_back(w);
-  }
+  cfg.walls = box_walls(cfg.domain_min, cfg.domain_max, {pw});
   const std::size_t n = 900;
   Particles parts = fill_random({sp}, {n}, {0.0, 0.0, 0.0}, {W, 0.06, D}, 5);
   GasSpec gas;

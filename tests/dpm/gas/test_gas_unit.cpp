@@ -257,20 +257,7 @@ Bed small_bed(std::size_t n, double k_n = 2000.0) {
   b.cfg.pair = {cp};
   b.cfg.domain_min = {0.0, 0.0, 0.0};
   b.cfg.domain_max = {0.04, 0.10, 0.006};
-  const Vec3 hi = b.cfg.domain_max;
-  const char* names[6] = {"x_low", "x_high", "distributor", "top", "z_low", "z_high"};
-  for (int f = 0; f < 6; ++f) {
-    if (f == 3) continue;
-    Wall w;
-    w.name = names[f];
-    const auto d = static_cast<std::size_t>(f / 2);
-    w.normal = {0.0, 0.0, 0.0};
-    w.normal[d] = (f % 2 == 0) ? 1.0 : -1.0;
-    w.point = {0.0, 0.0, 0.0};
-    w.point[d] = (f % 2 == 0) ? 0.0 : hi[d];
-    w.params = {cp};
-    b.cfg.walls.push_back(w);
-  }
+  b.cfg.walls = box_walls(b.cfg.domain_min, b.cfg.domain_max, {cp}, /*with_top=*/false);
   b.parts = fill_random({sp}, {n}, {0.0, 0.0, 0.0}, {0.04, 0.05, 0.006}, 11);
   return b;
 }

@@ -12,6 +12,7 @@
 // for the end of the step, v* = v(t + dt/2) + dt/2 a(t), instead of the half-step velocity that LIGGGHTS
 // uses: the rebound error then falls as (dt / t_c)^2 instead of dt / t_c (docs/dpm-dem.md, time-step table).
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -122,8 +123,13 @@ struct Dem::Impl {
   // Neighbour lists (CSR over particle index; each list sorted by neighbour id).
   std::vector<std::size_t> start;
   std::vector<std::uint32_t> nbr;
-  std::vector<double> hist;               ///< 3 per list entry: tangential spring [m]
-  std::vector<double> whist;              ///< 3 * nw per particle: tangential spring against each wall [m]
+  std::vector<double> hist;   ///< 3 per list entry: tangential spring [m]
+  std::vector<double> whist;  ///< 3 * nw per particle: tangential spring against each wall [m]
+  // Which springs are non-zero: the kernel reads and clears a spring only where its flag is set, so a
+  // contact-free list entry or wall costs one byte of memory traffic instead of 48 (read and write).
+  std::vector<std::uint8_t> touch;   ///< per list entry
+  std::vector<std::uint32_t> wmask;  ///< per particle, bit w: wall w
+  void refresh_touch();
   std::array<std::vector<double>, 3> r0;  ///< positions at the last rebuild
   std::vector<double> inv_mass, inv_inertia;
   std::array<std::vector<double>, 3> vp, wp;  ///< predicted v, omega at the end of the step (contact damping)
@@ -153,7 +159,13 @@ struct Dem::Impl {
   bool kick_drift();
   template <bool Fric>
   bool kick();
-  void step();
+  template <bool Fric>
+  int kick_kick_drift();
+  /// One step; `first`: the step's own kick-drift is still to do (else the previous step did it, fused
+  /// with its closing kick); `last`: close with a plain kick, so that v and omega are full-step values.
+  void step(bool first, bool last);
+  bool drift_done = false;       ///< the next step's kick-drift has been done (fused)
+  bool rebuild_pending = false;  ///< ... and asked for a list rebuild
   [[noreturn]] void throw_overlap() const;
   [[noreturn]] void throw_nonfinite() const;
   std::string kernel_name() const;
@@ -216,6 +228,7 @@ void Dem::Impl::setup(bool check_overlaps) {
       pair[a * nsz + b] = take(contact_coefficients(pa, meff, where), where);
     }
   nw = static_cast<int>(c.walls.size());
+  MLFB_CHECK(nw <= 32, "dem: {} walls; at most 32 are supported", nw);
   wall.assign(static_cast<std::size_t>(nw) * nsz, Coef{});
   wall_n.assign(3 * static_cast<std::size_t>(nw), 0.0);
   wall_d.assign(static_cast<std::size_t>(nw), 0.0);
@@ -310,6 +323,21 @@ void Dem::Impl::setup(bool check_overlaps) {
   compute_forces();
   std::fill(hist.begin(), hist.end(), 0.0);  // the initial particles carry no tangential history
   std::fill(whist.begin(), whist.end(), 0.0);
+  refresh_touch();
+}
+
+void Dem::Impl::refresh_touch() {
+  const std::size_t n = p.size();
+  touch.assign(hist.size() / 3, 0);
+  for (std::size_t k = 0; k < touch.size(); ++k)
+    touch[k] = (hist[3 * k] != 0.0 || hist[3 * k + 1] != 0.0 || hist[3 * k + 2] != 0.0) ? 1 : 0;
+  wmask.assign(n, 0u);
+  const auto w3 = static_cast<std::size_t>(nw);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t w = 0; w < w3; ++w) {
+      const double* xi = whist.data() + 3 * (w3 * i + w);
+      if (xi[0] != 0.0 || xi[1] != 0.0 || xi[2] != 0.0) wmask[i] |= 1u << w;
+    }
 }
 
 void Dem::Impl::check_positions() const {
@@ -484,6 +512,7 @@ void Dem::Impl::build_lists(const OldHistory& old) {
       }
     }
   }
+  refresh_touch();
   for (int d = 0; d < 3; ++d) r0[d] = p.r[d];
   inv_mass.resize(n);
   inv_inertia.resize(n);
@@ -566,6 +595,8 @@ void Dem::Impl::forces() {
   const std::uint32_t* nb = nbr.data();
   double* hi = hist.data();
   double* wh = whist.data();
+  std::uint8_t* tc = touch.data();
+  std::uint32_t* wm = wmask.data();
   const double* wn = wall_n.data();
   const double* wd = wall_d.data();
   const Coef c0 = pair[0];
@@ -602,9 +633,12 @@ void Dem::Impl::forces() {
       const double rsum = ri + rj;
       if (r2 >= rsum * rsum) {
         if constexpr (Fric) {
-          hi[3 * k] = 0.0;
-          hi[3 * k + 1] = 0.0;
-          hi[3 * k + 2] = 0.0;
+          if (tc[k]) {
+            hi[3 * k] = 0.0;
+            hi[3 * k + 1] = 0.0;
+            hi[3 * k + 2] = 0.0;
+            tc[k] = 0;
+          }
         }
         continue;
       }
@@ -622,23 +656,29 @@ void Dem::Impl::forces() {
         wsz = wrz + rj * wz[j];
       }
       const Coef& c = Mono ? c0 : row[spc[j]];
+      if constexpr (Fric) tc[k] = 1;
       contact_force<Fric>(c, h, nx, ny, nz, overlap, vxi - vx[j], vyi - vy[j], vzi - vz[j], wsx, wsy, wsz, ri,
                           hi + 3 * k, fx, fy, fz, tx, ty, tz);
     }
     if constexpr (Walls) {
       double* whi = wh + 3 * static_cast<std::size_t>(nwl) * i;
+      std::uint32_t mask = Fric ? wm[i] : 0u;
       for (int w = 0; w < nwl; ++w) {
         const double* nw3 = wn + 3 * w;
         const double dist = nw3[0] * xi + nw3[1] * yi + nw3[2] * zi - wd[w];
         double* xiw = whi + 3 * w;
         if (dist >= ri) {
           if constexpr (Fric) {
-            xiw[0] = 0.0;
-            xiw[1] = 0.0;
-            xiw[2] = 0.0;
+            if (mask & (1u << w)) {
+              xiw[0] = 0.0;
+              xiw[1] = 0.0;
+              xiw[2] = 0.0;
+              mask &= ~(1u << w);
+            }
           }
           continue;
         }
+        if constexpr (Fric) mask |= 1u << w;
         const double overlap = ri - dist;
         ov_max = std::max(ov_max, overlap / (2.0 * ri));
         ++nwall;
@@ -647,6 +687,7 @@ void Dem::Impl::forces() {
         contact_force<Fric>(c, h, -nw3[0], -nw3[1], -nw3[2], overlap, vxi, vyi, vzi, wrx, wry, wrz, ri, xiw,
                             fx, fy, fz, tx, ty, tz);
       }
+      if constexpr (Fric) wm[i] = mask;
     }
     const double mi = mass[i];
     fxa[i] = fx + mi * gx + ex[i];
@@ -660,6 +701,7 @@ void Dem::Impl::forces() {
     maxov = std::max(maxov, ov_max);
   }
   if constexpr (!Fric) {
+    (void)tc;
     (void)txa;
     (void)tya;
     (void)tza;
@@ -755,6 +797,48 @@ bool Dem::Impl::kick() {
   return bad == 0;
 }
 
+template <bool Fric>
+int Dem::Impl::kick_kick_drift() {
+  const std::size_t n = p.size();
+  const double half = 0.5 * dt;
+  const double h = dt;
+  const double lim2 = 0.25 * skin * skin;
+  int flags = 0;  // 1: non-finite velocity, 2: list rebuild needed
+  const auto sn = static_cast<std::ptrdiff_t>(n);
+#pragma omp parallel for schedule(static) reduction(| : flags) if (parallel())
+  for (std::ptrdiff_t ii = 0; ii < sn; ++ii) {
+    const auto i = static_cast<std::size_t>(ii);
+    const double im = inv_mass[i];
+    double s = 0.0, d2 = 0.0;
+    for (int d = 0; d < 3; ++d) {
+      double& v = p.v[d][i];
+      const double a = half * p.f[d][i] * im;
+      v += a;  // closing kick of this step (kick)
+      s += v;
+      v += a;  // opening kick of the next step (kick_drift)
+      vp[d][i] = v + a;
+      double& r = p.r[d][i];
+      r += h * v;
+      const double dd = r - r0[d][i];
+      d2 += dd * dd;
+    }
+    if constexpr (Fric) {
+      const double ii_ = inv_inertia[i];
+      for (int d = 0; d < 3; ++d) {
+        double& w = p.omega[d][i];
+        const double a = half * p.torque[d][i] * ii_;
+        w += a;
+        s += w;
+        w += a;
+        wp[d][i] = w + a;
+      }
+    }
+    if (!std::isfinite(s)) flags |= 1;
+    if (!(d2 <= lim2)) flags |= 2;
+  }
+  return flags;
+}
+
 void Dem::Impl::throw_overlap() const {
   // Slow path: find the deepest contact and name it.
   const std::size_t n = p.size();
@@ -820,16 +904,30 @@ void Dem::Impl::throw_nonfinite() const {
   throw NumericalError(fmt::format("dem: step {}: non-finite state", steps));
 }
 
-void Dem::Impl::step() {
+void Dem::Impl::step(bool first, bool last) {
   const bool rot = friction || general;
   const double t0 = omp_get_wtime();
-  const bool need = rot ? kick_drift<true>() : kick_drift<false>();
+  bool need = rebuild_pending;
+  if (first || !drift_done) need = rot ? kick_drift<true>() : kick_drift<false>();
+  drift_done = false;
+  rebuild_pending = false;
   const double t1 = omp_get_wtime();
   if (need) rebuild(friction || general ? history_from_lists() : OldHistory{}, true);
   const double t2 = omp_get_wtime();
   compute_forces();
   const double t3 = omp_get_wtime();
-  const bool ok = rot ? kick<true>() : kick<false>();
+  const bool overlap_bad = stats.max_overlap_fraction > cfg.max_overlap_fraction;
+  bool ok = true;
+  if (last || overlap_bad) {
+    ok = rot ? kick<true>() : kick<false>();
+  } else {
+    // This step's closing kick and the next step's kick-drift use the same forces: one pass over
+    // the particles instead of two (the same operations in the same order: the same bits).
+    const int r = rot ? kick_kick_drift<true>() : kick_kick_drift<false>();
+    ok = (r & 1) == 0;
+    drift_done = true;
+    rebuild_pending = (r & 2) != 0;
+  }
   const double t4 = omp_get_wtime();
   stats.time_integrate += (t1 - t0) + (t4 - t3);
   stats.time_lists += t2 - t1;
@@ -838,7 +936,7 @@ void Dem::Impl::step() {
   ++steps;
   stats.steps = steps;
   if (!ok) throw_nonfinite();
-  if (stats.max_overlap_fraction > cfg.max_overlap_fraction) throw_overlap();
+  if (overlap_bad) throw_overlap();
 }
 
 // ---------------------------------------------------------------------------------------------------------
@@ -853,10 +951,10 @@ Dem::Dem(Dem&&) noexcept = default;
 Dem& Dem::operator=(Dem&&) noexcept = default;
 
 void Dem::step() {
-  impl_->step();
+  impl_->step(true, true);
 }
 void Dem::advance(std::uint64_t n) {
-  for (std::uint64_t k = 0; k < n; ++k) impl_->step();
+  for (std::uint64_t k = 0; k < n; ++k) impl_->step(k == 0, k + 1 == n);
 }
 double Dem::time() const {
   return impl_->time;
@@ -990,6 +1088,26 @@ void Dem::set_state(const DemState& s) {
 }
 
 // ---------------------------------------------------------------------------------------------------------
+
+std::vector<Wall> box_walls(const Vec3& lo, const Vec3& hi, const std::vector<ContactParams>& params,
+                            bool with_top) {
+  static constexpr std::array<const char*, 6> kNames = {"x_low", "x_high", "distributor",
+                                                        "top",   "z_low",  "z_high"};
+  std::vector<Wall> walls;
+  for (std::size_t f = 0; f < 6; ++f) {
+    if (f == 3 && !with_top) continue;
+    Wall w;
+    w.name = kNames[f];
+    const std::size_t ax = f / 2;
+    w.normal = {0.0, 0.0, 0.0};
+    w.normal[ax] = (f % 2 == 0) ? 1.0 : -1.0;
+    w.point = lo;
+    w.point[ax] = (f % 2 == 0) ? lo[ax] : hi[ax];
+    w.params = params;
+    walls.push_back(std::move(w));
+  }
+  return walls;
+}
 
 Particles fill_lattice(const Species& sp, int species_index, const Vec3& lo, const Vec3& hi, double spacing,
                        std::size_t max_count) {

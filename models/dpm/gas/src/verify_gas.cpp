@@ -52,19 +52,7 @@ DemConfig dem_box(const Species& sp, const Vec3& hi, double k_n) {
   c.pair = {cp};
   c.domain_min = {0.0, 0.0, 0.0};
   c.domain_max = hi;
-  const char* names[6] = {"x_low", "x_high", "distributor", "top", "z_low", "z_high"};
-  for (int f = 0; f < 6; ++f) {
-    if (f == 3) continue;  // open top
-    Wall w;
-    w.name = names[f];
-    const int d = f / 2;
-    w.normal = {0.0, 0.0, 0.0};
-    w.normal[static_cast<std::size_t>(d)] = (f % 2 == 0) ? 1.0 : -1.0;
-    w.point = {0.0, 0.0, 0.0};
-    w.point[static_cast<std::size_t>(d)] = (f % 2 == 0) ? 0.0 : hi[static_cast<std::size_t>(d)];
-    w.params = {cp};
-    c.walls.push_back(w);
-  }
+  c.walls = box_walls(c.domain_min, hi, {cp}, /*with_top=*/false);
   return c;
 }
 

@@ -125,4 +125,10 @@ Particles fill_lattice(const Species& sp, int species_index, const Vec3& lo, con
 Particles fill_random(const std::vector<Species>& species, const std::vector<std::size_t>& counts,
                       const Vec3& lo, const Vec3& hi, std::uint64_t seed);
 
+/// The plane walls of the box [lo, hi] pointing inwards, named x_low, x_high, distributor (y = lo),
+/// top, z_low, z_high; each with the per-species contact parameters `params`; `with_top` = false leaves
+/// the top open.
+std::vector<Wall> box_walls(const Vec3& lo, const Vec3& hi, const std::vector<ContactParams>& params,
+                            bool with_top = true);
+
 }  // namespace mlfb::dpm
