@@ -230,6 +230,11 @@ TEST(DpmObservables, UmfByThePressurePlateauOfAnErgunCurve) {
   EXPECT_NEAR(r.a, a, 1e-6);
   EXPECT_NEAR(r.b, b, 1e-6);
   EXPECT_NEAR(r.u_mf, umf, 1e-9);
+  // The same fit against a given pressure: the weight gives u_mf back, 1.05 W a larger root.
+  EXPECT_NEAR(mlfb::dpm::umf_at_pressure(r, W), umf, 1e-9);
+  const double u105 = (-a + std::sqrt(a * a + 4.0 * b * 1.05 * W)) / (2.0 * b);
+  EXPECT_NEAR(mlfb::dpm::umf_at_pressure(r, 1.05 * W), u105, 1e-9);
+  EXPECT_TRUE(std::isnan(mlfb::dpm::umf_at_pressure(mlfb::dpm::UmfPressure{}, W)));
 }
 
 TEST(DpmObservables, LayerDriftCountsTaggedParticlesAboveTheInterface) {

@@ -346,4 +346,10 @@ UmfPressure umf_pressure_plateau(const std::vector<double>& u, const std::vector
   return r;
 }
 
+double umf_at_pressure(const UmfPressure& fit, double dp_mf) {
+  if (!std::isfinite(fit.a) || !std::isfinite(fit.b) || !(fit.b > 0.0) || !std::isfinite(dp_mf))
+    return std::numeric_limits<double>::quiet_NaN();
+  return (-fit.a + std::sqrt(fit.a * fit.a + 4.0 * fit.b * dp_mf)) / (2.0 * fit.b);
+}
+
 }  // namespace mlfb::dpm

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <limits>
 #include <map>
+#include <numbers>
 #include <numeric>
 #include <optional>
 #include <random>
@@ -826,11 +827,26 @@ Json simulate(const Scene& scene, const SimulationIo& io) {
       r["dp_plateau"] = num(up.plateau);
       r["fixed_bed_a"] = num(up.a);
       r["fixed_bed_b"] = num(up.b);
-      double weight = 0.0;
-      for (std::size_t q = 0; q < model.dem().particles().size(); ++q)
-        weight += model.dem().particles().mass[q];
-      r["bed_weight_per_area"] =
-          weight * std::abs(setup.dem.gravity[1]) / (setup.gas.width * setup.gas.depth);
+      // Buoyant bed weight per area, W/A (1 - rho_g / rho_p): what dp_bed carries in a fluidised bed
+      // (dp_bed already excludes the gas column's own weight). rho_g of the outlet state.
+      const double rho_g = setup.gas.p_top * setup.gas.molar_mass / (8.314462618 * setup.gas.temperature);
+      double weight = 0.0, buoyant = 0.0;
+      const auto& parts = model.dem().particles();
+      for (std::size_t q = 0; q < parts.size(); ++q) {
+        weight += parts.mass[q];
+        const double vol = 4.0 / 3.0 * std::numbers::pi * parts.radius[q] * parts.radius[q] * parts.radius[q];
+        buoyant += parts.mass[q] - rho_g * vol;
+      }
+      const double area = setup.gas.width * setup.gas.depth;
+      const double g = std::abs(setup.dem.gravity[1]);
+      r["bed_weight_per_area"] = weight * g / area;
+      // u_mf where the fixed-bed curve a u + b u^2 carries the buoyant weight (Kunii & Levenspiel 1991,
+      // ch. 3: dp_mf = W/A (1 - rho_g/rho_p) at minimum fluidisation): independent of the plateau, which a
+      // narrow bed's wall friction lifts above the weight (pressure overshoot before the bed breaks free).
+      const double w_b = buoyant * g / area;
+      r["buoyant_weight_per_area"] = w_b;
+      r["u_mf_weight"] = num(umf_at_pressure(up, w_b));
+      r["dp_peak"] = num(dpr.empty() ? kNaN : *std::max_element(dpr.begin(), dpr.end()));
     }
     o["u_mf"] = r;
     break;

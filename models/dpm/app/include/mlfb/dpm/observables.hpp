@@ -143,4 +143,8 @@ struct UmfPressure {
 UmfPressure umf_pressure_plateau(const std::vector<double>& u, const std::vector<double>& dp,
                                  double plateau_fraction = 0.8);
 
+/// u_mf where the fixed-bed curve of `fit` (dp = a u + b u^2) reaches dp_mf [Pa], e.g. the buoyant bed
+/// weight per area W/A (1 - rho_g/rho_p) (Kunii & Levenspiel 1991, ch. 3); NaN without a fit (b <= 0).
+double umf_at_pressure(const UmfPressure& fit, double dp_mf);
+
 }  // namespace mlfb::dpm
