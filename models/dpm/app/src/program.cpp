@@ -846,7 +846,16 @@ Json simulate(const Scene& scene, const SimulationIo& io) {
       const double w_b = buoyant * g / area;
       r["buoyant_weight_per_area"] = w_b;
       r["u_mf_weight"] = num(umf_at_pressure(up, w_b));
-      r["dp_peak"] = num(dpr.empty() ? kNaN : *std::max_element(dpr.begin(), dpr.end()));
+      // Overshoot: the largest dp below the plateau's velocity range (the upper quarter of the ramp,
+      // where slugs in a narrow bed make dp fluctuate).
+      double dp_peak = kNaN;
+      if (!ur.empty()) {
+        const auto [lo, hi] = std::minmax_element(ur.begin(), ur.end());
+        const double u_top = *lo + 0.75 * (*hi - *lo);
+        for (std::size_t q = 0; q < ur.size(); ++q)
+          if (ur[q] < u_top && !(dpr[q] <= dp_peak)) dp_peak = dpr[q];
+      }
+      r["dp_peak"] = num(dp_peak);
     }
     o["u_mf"] = r;
     break;
