@@ -432,13 +432,15 @@ int run_cli(const std::vector<std::string>& args_in) {
       prepare_output_dir(render_out, render_force);
       write_pair(render_out, rp.a, rp.b, "png");
       std::string csv =
-          "i,j,x_px,y_px,count,dx_px,dy_px,var_x_px2,var_y_px2,u_m_s,v_m_s,theta_x,theta_y,theta\n";
+          "i,j,x_px,y_px,count,dx_px,dy_px,var_x_px2,var_y_px2,u_m_s,v_m_s,theta_x,theta_y,theta,kurt_x,kurt_"
+          "y\n";
       for (int j = 0; j < rp.ny; ++j)
         for (int i = 0; i < rp.nx; ++i) {
           const WindowTruth& t = rp.truth[std::size_t(j) * rp.nx + i];
           csv += fmt::format(
-              "{},{},{},{},{},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g}\n", i, j, t.x,
-              t.y, t.count, t.dx, t.dy, t.var_x, t.var_y, t.u, t.v, t.theta_x, t.theta_y, t.theta);
+              "{},{},{},{},{},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.4g},{:.4g}\n",
+              i, j, t.x, t.y, t.count, t.dx, t.dy, t.var_x, t.var_y, t.u, t.v, t.theta_x, t.theta_y, t.theta,
+              t.kurt_x, t.kurt_y);
         }
       write_text_atomic((fs::path(render_out) / "truth_windows.csv").string(), csv);
       Json meta{{"snapshot", snap_path},

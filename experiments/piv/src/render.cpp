@@ -150,7 +150,7 @@ RenderedPair render_snapshot(const ParticleSnapshot& snap, const RenderSettings&
   out.ny = (h - s.window) / out.step + 1;
   struct Acc {
     double w = 0, wm = 0, sx = 0, sy = 0, sxx = 0, syy = 0, mxx = 0, myy = 0, mx = 0, my = 0, mvx = 0,
-           mvy = 0;
+           mvy = 0, sx3 = 0, sy3 = 0, sx4 = 0, sy4 = 0;
     long n = 0;
   };
   std::vector<Acc> acc(std::size_t(out.nx) * std::size_t(out.ny));
@@ -195,6 +195,10 @@ RenderedPair render_snapshot(const ParticleSnapshot& snap, const RenderSettings&
         a.sy += wt * ddy;
         a.sxx += wt * ddx * ddx;
         a.syy += wt * ddy * ddy;
+        a.sx3 += wt * ddx * ddx * ddx;
+        a.sy3 += wt * ddy * ddy * ddy;
+        a.sx4 += wt * ddx * ddx * ddx * ddx;
+        a.sy4 += wt * ddy * ddy * ddy * ddy;
         a.wm += wt * mass;
         a.mx += wt * v[0];
         a.my += wt * -v[2];
@@ -218,6 +222,13 @@ RenderedPair render_snapshot(const ParticleSnapshot& snap, const RenderSettings&
       t.dy = a.sy / a.w;
       t.var_x = std::max(0.0, a.sxx / a.w - t.dx * t.dx);
       t.var_y = std::max(0.0, a.syy / a.w - t.dy * t.dy);
+      // Central fourth moment from the raw moments: m4 = <d^4> - 4 mu <d^3> + 6 mu^2 <d^2> - 3 mu^4.
+      auto kurt = [&](double mu, double s2, double s3, double s4, double var) {
+        const double m4 = s4 / a.w - 4 * mu * s3 / a.w + 6 * mu * mu * s2 / a.w - 3 * mu * mu * mu * mu;
+        return var > 0 ? m4 / (var * var) - 3.0 : 0.0;
+      };
+      t.kurt_x = kurt(t.dx, a.sxx, a.sx3, a.sx4, t.var_x);
+      t.kurt_y = kurt(t.dy, a.syy, a.sy3, a.sy4, t.var_y);
       t.u = a.mx / a.w;
       t.v = a.my / a.w;
       // theta = <m (v - <v>)^2> = <m v^2> - 2 <v> <m v> + <m> <v>^2 (weighted means); for one particle

@@ -55,10 +55,13 @@ struct RenderSettings {
 /// The particles' own statistics in one window (weights: squared depth weight, as each particle enters
 /// the correlation peak with the product of its intensities in both frames).
 struct WindowTruth {
-  double x = 0, y = 0;                         ///< window centre [px]
-  long count = 0;                              ///< drawn particles with their frame-A centre in the window
-  double dx = 0, dy = 0;                       ///< weighted mean displacement [px] (y grows downwards)
-  double var_x = 0, var_y = 0;                 ///< weighted displacement variance [px^2]
+  double x = 0, y = 0;          ///< window centre [px]
+  long count = 0;               ///< drawn particles with their frame-A centre in the window
+  double dx = 0, dy = 0;        ///< weighted mean displacement [px] (y grows downwards)
+  double var_x = 0, var_y = 0;  ///< weighted displacement variance [px^2]
+  /// Weighted excess kurtosis of the displacements, m4 / m2^2 - 3 (0 for a Gaussian; large where a few
+  /// fast particles carry the variance, which a Gaussian peak fit does not see).
+  double kurt_x = 0, kurt_y = 0;
   double u = 0, v = 0;                         ///< weighted mean velocity in image axes [m/s]
   double theta_x = 0, theta_y = 0, theta = 0;  ///< m <v'^2> per axis and their mean [J or m^2/s^2]
 };
