@@ -155,12 +155,12 @@ struct Dem::Impl {
   void compute_forces();
   template <bool Fric, bool Mono, bool Walls>
   void forces();
-  template <bool Fric>
-  bool kick_drift();
+  /// Half kick, predicted end-of-step velocities, drift; `Close`: preceded by the closing kick of the
+  /// previous step with the same forces (fused passes). Returns 1 | 2 flags: non-finite, rebuild.
+  template <bool Fric, bool Close>
+  int kick_drift_pass();
   template <bool Fric>
   bool kick();
-  template <bool Fric>
-  int kick_kick_drift();
   /// One step; `first`: the step's own kick-drift is still to do (else the previous step did it, fused
   /// with its closing kick); `last`: close with a plain kick, so that v and omega are full-step values.
   void step(bool first, bool last);
@@ -731,22 +731,26 @@ std::string Dem::Impl::kernel_name() const {
                      nw > 0 ? "_walls" : "");
 }
 
-template <bool Fric>
-bool Dem::Impl::kick_drift() {
+template <bool Fric, bool Close>
+int Dem::Impl::kick_drift_pass() {
   const std::size_t n = p.size();
   const double half = 0.5 * dt;
   const double h = dt;
   const double lim2 = 0.25 * skin * skin;
-  int rebuild_needed = 0;
+  int flags = 0;  // 1: non-finite velocity after the closing kick, 2: list rebuild needed
   const auto sn = static_cast<std::ptrdiff_t>(n);
-#pragma omp parallel for schedule(static) reduction(| : rebuild_needed) if (parallel())
+#pragma omp parallel for schedule(static) reduction(| : flags) if (parallel())
   for (std::ptrdiff_t ii = 0; ii < sn; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
     const double im = inv_mass[i];
-    double d2 = 0.0;
+    double s = 0.0, d2 = 0.0;
     for (int d = 0; d < 3; ++d) {
       double& v = p.v[d][i];
       const double a = half * p.f[d][i] * im;
+      if constexpr (Close) {
+        v += a;  // closing kick of the previous step (as kick())
+        s += v;
+      }
       v += a;
       vp[d][i] = v + a;
       double& r = p.r[d][i];
@@ -759,13 +763,18 @@ bool Dem::Impl::kick_drift() {
       for (int d = 0; d < 3; ++d) {
         double& w = p.omega[d][i];
         const double a = half * p.torque[d][i] * ii_;
+        if constexpr (Close) {
+          w += a;
+          s += w;
+        }
         w += a;
         wp[d][i] = w + a;
       }
     }
-    if (!(d2 <= lim2)) rebuild_needed = 1;
+    if (Close && !std::isfinite(s)) flags |= 1;
+    if (!(d2 <= lim2)) flags |= 2;
   }
-  return rebuild_needed != 0;
+  return flags;
 }
 
 template <bool Fric>
@@ -795,48 +804,6 @@ bool Dem::Impl::kick() {
     if (!std::isfinite(s)) bad = 1;
   }
   return bad == 0;
-}
-
-template <bool Fric>
-int Dem::Impl::kick_kick_drift() {
-  const std::size_t n = p.size();
-  const double half = 0.5 * dt;
-  const double h = dt;
-  const double lim2 = 0.25 * skin * skin;
-  int flags = 0;  // 1: non-finite velocity, 2: list rebuild needed
-  const auto sn = static_cast<std::ptrdiff_t>(n);
-#pragma omp parallel for schedule(static) reduction(| : flags) if (parallel())
-  for (std::ptrdiff_t ii = 0; ii < sn; ++ii) {
-    const auto i = static_cast<std::size_t>(ii);
-    const double im = inv_mass[i];
-    double s = 0.0, d2 = 0.0;
-    for (int d = 0; d < 3; ++d) {
-      double& v = p.v[d][i];
-      const double a = half * p.f[d][i] * im;
-      v += a;  // closing kick of this step (kick)
-      s += v;
-      v += a;  // opening kick of the next step (kick_drift)
-      vp[d][i] = v + a;
-      double& r = p.r[d][i];
-      r += h * v;
-      const double dd = r - r0[d][i];
-      d2 += dd * dd;
-    }
-    if constexpr (Fric) {
-      const double ii_ = inv_inertia[i];
-      for (int d = 0; d < 3; ++d) {
-        double& w = p.omega[d][i];
-        const double a = half * p.torque[d][i] * ii_;
-        w += a;
-        s += w;
-        w += a;
-        wp[d][i] = w + a;
-      }
-    }
-    if (!std::isfinite(s)) flags |= 1;
-    if (!(d2 <= lim2)) flags |= 2;
-  }
-  return flags;
 }
 
 void Dem::Impl::throw_overlap() const {
@@ -908,7 +875,8 @@ void Dem::Impl::step(bool first, bool last) {
   const bool rot = friction || general;
   const double t0 = omp_get_wtime();
   bool need = rebuild_pending;
-  if (first || !drift_done) need = rot ? kick_drift<true>() : kick_drift<false>();
+  if (first || !drift_done)
+    need = (rot ? kick_drift_pass<true, false>() : kick_drift_pass<false, false>()) != 0;
   drift_done = false;
   rebuild_pending = false;
   const double t1 = omp_get_wtime();
@@ -923,7 +891,7 @@ void Dem::Impl::step(bool first, bool last) {
   } else {
     // This step's closing kick and the next step's kick-drift use the same forces: one pass over
     // the particles instead of two (the same operations in the same order: the same bits).
-    const int r = rot ? kick_kick_drift<true>() : kick_kick_drift<false>();
+    const int r = rot ? kick_drift_pass<true, true>() : kick_drift_pass<false, true>();
     ok = (r & 1) == 0;
     drift_done = true;
     rebuild_pending = (r & 2) != 0;
