@@ -39,6 +39,14 @@ WindowData make_window(int n) {
   return w;
 }
 
+// The three least-squares peak fits of one window (cross-correlation, both autocorrelations).
+void fit_three_peaks(const Correlator::Planes& p) {
+  benchmark::DoNotOptimize(
+      fit_peak(p.cross, p.usable_cross, p.half, PeakFit::kLeastSquares, 0.5, true, true));
+  benchmark::DoNotOptimize(fit_peak(p.auto_a, p.usable_a, p.half, PeakFit::kLeastSquares, 0.5, false, true));
+  benchmark::DoNotOptimize(fit_peak(p.auto_b, p.usable_b, p.half, PeakFit::kLeastSquares, 0.5, false, true));
+}
+
 // One window: 2 forward + 3 inverse FFTs (cross and both autocorrelations), bias correction, 3 peak fits.
 void BM_WindowFFT(benchmark::State& st) {
   const int n = int(st.range(0));
@@ -48,12 +56,7 @@ void BM_WindowFFT(benchmark::State& st) {
   Correlator::Planes p;
   for (auto _ : st) {
     c.correlate(*ws, w.a, w.b, nullptr, nullptr, true, 0.25, p);
-    benchmark::DoNotOptimize(
-        fit_peak(p.cross, p.usable_cross, p.half, PeakFit::kLeastSquares, 0.5, true, true));
-    benchmark::DoNotOptimize(
-        fit_peak(p.auto_a, p.usable_a, p.half, PeakFit::kLeastSquares, 0.5, false, true));
-    benchmark::DoNotOptimize(
-        fit_peak(p.auto_b, p.usable_b, p.half, PeakFit::kLeastSquares, 0.5, false, true));
+    fit_three_peaks(p);
   }
   st.counters["windows_per_s"] = benchmark::Counter(double(st.iterations()), benchmark::Counter::kIsRate);
 }
@@ -83,12 +86,7 @@ void BM_WindowSearchArea(benchmark::State& st) {
   for (auto _ : st) {
     c.correlate_raw(*ws, in, raw);
     finish_planes(raw, true, 0.25, p);
-    benchmark::DoNotOptimize(
-        fit_peak(p.cross, p.usable_cross, p.half, PeakFit::kLeastSquares, 0.5, true, true));
-    benchmark::DoNotOptimize(
-        fit_peak(p.auto_a, p.usable_a, p.half, PeakFit::kLeastSquares, 0.5, false, true));
-    benchmark::DoNotOptimize(
-        fit_peak(p.auto_b, p.usable_b, p.half, PeakFit::kLeastSquares, 0.5, false, true));
+    fit_three_peaks(p);
   }
   st.counters["windows_per_s"] = benchmark::Counter(double(st.iterations()), benchmark::Counter::kIsRate);
 }
@@ -132,12 +130,7 @@ void BM_WindowDirect(benchmark::State& st) {
   Correlator::Planes p;
   for (auto _ : st) {
     correlate_direct(w.a, w.b, n, true, 0.25, p);
-    benchmark::DoNotOptimize(
-        fit_peak(p.cross, p.usable_cross, p.half, PeakFit::kLeastSquares, 0.5, true, true));
-    benchmark::DoNotOptimize(
-        fit_peak(p.auto_a, p.usable_a, p.half, PeakFit::kLeastSquares, 0.5, false, true));
-    benchmark::DoNotOptimize(
-        fit_peak(p.auto_b, p.usable_b, p.half, PeakFit::kLeastSquares, 0.5, false, true));
+    fit_three_peaks(p);
   }
   st.counters["windows_per_s"] = benchmark::Counter(double(st.iterations()), benchmark::Counter::kIsRate);
 }
