@@ -6,6 +6,8 @@
 #include <chrono>
 #include <filesystem>
 #include <iostream>
+#include <optional>
+#include <stdexcept>
 #include <string>
 
 #include "mlfb/coupler/hub.hpp"
@@ -21,14 +23,24 @@ double now() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
+// Welcomes every worker; a refused worker leaves the job, so the benchmark stops (MPI_Abort in
+// main) instead of waiting for echoes that never come.
 void handshake_all(const Role& role) {
+  std::string refused;
   for (int i = 1; i < role.world_size; ++i) {
     int from = 0;
     Message hello = recv(MPI_ANY_SOURCE, &from);
-    Message reply{
-        check_hello(hello.header, mlfb::kCodeVersion) ? MsgType::kRefuse : MsgType::kWelcome, {}, {}};
+    const std::optional<std::string> why = hello.type != MsgType::kHello
+                                               ? std::optional<std::string>("expected a hello message first")
+                                               : check_hello(hello.header, mlfb::kCodeVersion);
+    Message reply{why ? MsgType::kRefuse : MsgType::kWelcome, Json::object(), {}};
+    if (why) {
+      reply.header["reason"] = *why;
+      refused += "rank " + std::to_string(from) + ": " + *why + "; ";
+    }
     send(reply, from);
   }
+  if (!refused.empty()) throw std::runtime_error("worker refused: " + refused);
 }
 
 Json pingpong(const Role& role) {
