@@ -245,9 +245,30 @@ TEST(DpmObservables, LayerDriftCountsTaggedParticlesAboveTheInterface) {
   const auto d = mlfb::dpm::layer_drift(p, 1, 0.02, 0.01, 0.0, 0.1, 10);
   EXPECT_NEAR(d.fraction_above, 0.1, 1e-15);
   EXPECT_NEAR(d.mean_displacement, 0.004, 1e-15);
-  EXPECT_NEAR(d.peak_height, 0.051, 1e-15);
-  EXPECT_NEAR(d.profile[4], 0.051, 1e-15);
-  EXPECT_NEAR(d.profile[0], 0.011, 1e-15);
+  // Highest tagged particle: the carried-up one in column 4.
+  EXPECT_NEAR(d.profile_top[4], 0.051, 1e-15);
+  EXPECT_NEAR(d.profile_top[0], 0.011, 1e-15);
+  // Interface (tagged fraction 1/2 between bin centres, bins of 4 mm): column 0 has its tagged
+  // particle at 0.01 and the untagged one at 0.03, so halfway; the central column 4 has no tagged
+  // particle below its untagged one, so its interface is in the lowest occupied bin's lower half.
+  EXPECT_NEAR(d.profile[0], 0.02, 1e-15);
+  EXPECT_NEAR(d.profile[4], 0.015, 1e-15);
+  EXPECT_NEAR(d.peak_height, 0.02, 1e-15);  // central band: columns 4 and 5
+}
+
+TEST(DpmObservables, LayerInterfaceIgnoresParticlesTossedAboveIt) {
+  // One column of touching 2 mm spheres: tagged up to y = 0.02 (10 particles), untagged above up to
+  // 0.06 (20 particles), and one tagged particle tossed to y = 0.2 (a splash or a bubble's roof).
+  Particles p;
+  for (int k = 0; k < 30; ++k)
+    push(p, 0.005, 0.001 + 0.002 * k, 0.005, 0, 0, 0, 1e-3, 2500.0, 0, k < 10 ? 1 : 0);
+  push(p, 0.005, 0.2, 0.005, 0, 0, 0, 1e-3, 2500.0, 0, 1);
+  const auto d = mlfb::dpm::layer_drift(p, 1, 0.02, 0.01, 0.0, 0.01, 1);
+  EXPECT_NEAR(d.profile_top[0], 0.201, 1e-15);
+  // The interface is at 0.02 to within half a bin (bins of 4 mm: tagged fractions 1, 1, 1, 1, 1, 0 ...
+  // with bin centres 2, 6, ..., 18, 22 mm, so 1/2 is crossed at 20 mm).
+  EXPECT_NEAR(d.profile[0], 0.02, 2e-3);
+  EXPECT_NEAR(d.peak_height, d.profile[0], 1e-15);
 }
 
 TEST(DpmObservables, SnapshotsReadBackByThePivReaderInItsAxes) {

@@ -266,20 +266,48 @@ void BubbleTracker::set_state(const std::vector<double>& s) {
 LayerDrift layer_drift(const Particles& p, int tag, double interface_height, double initial_mean, double x0,
                        double width, int columns) {
   LayerDrift out;
-  out.profile.assign(static_cast<std::size_t>(columns), 0.0);
+  const auto nc = static_cast<std::size_t>(columns);
+  out.profile.assign(nc, 0.0);
+  out.profile_top.assign(nc, 0.0);
   const double dxc = width / columns;
   const int c_lo = (columns - 1) / 2, c_hi = columns / 2;
+  double r_max = 0.0, y_max = 0.0;
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    r_max = std::max(r_max, p.radius[k]);
+    y_max = std::max(y_max, p.r[1][k]);
+  }
+  const double dh = 4.0 * r_max;  // bin height: two largest diameters
+  const std::size_t nb = dh > 0.0 ? static_cast<std::size_t>(y_max / dh) + 1 : 1;
+  std::vector<double> total(nc * nb, 0.0), tagged(nc * nb, 0.0);
   double n = 0.0, above = 0.0, sum_y = 0.0;
   for (std::size_t k = 0; k < p.size(); ++k) {
-    if (p.tag[k] != tag) continue;
     const double y = p.r[1][k];
+    const auto c = static_cast<std::size_t>(
+        std::clamp(static_cast<int>(std::floor((p.r[0][k] - x0) / dxc)), 0, columns - 1));
+    const std::size_t b = std::min(nb - 1, static_cast<std::size_t>(std::max(0.0, y) / dh));
+    total[c * nb + b] += 1.0;
+    if (p.tag[k] != tag) continue;
+    tagged[c * nb + b] += 1.0;
     n += 1.0;
     sum_y += y;
     if (y > interface_height) above += 1.0;
-    const int c = std::clamp(static_cast<int>(std::floor((p.r[0][k] - x0) / dxc)), 0, columns - 1);
-    out.profile[static_cast<std::size_t>(c)] =
-        std::max(out.profile[static_cast<std::size_t>(c)], y + p.radius[k]);
-    if (c >= c_lo && c <= c_hi) out.peak_height = std::max(out.peak_height, y + p.radius[k]);
+    out.profile_top[c] = std::max(out.profile_top[c], y + p.radius[k]);
+  }
+  for (std::size_t c = 0; c < nc; ++c) {
+    double y_prev = 0.0, f_prev = 1.0;  // the distributor: below the layer
+    for (std::size_t b = 0; b < nb; ++b) {
+      if (total[c * nb + b] == 0.0) continue;
+      const double f = tagged[c * nb + b] / total[c * nb + b], y_b = (static_cast<double>(b) + 0.5) * dh;
+      if (f < 0.5) {
+        out.profile[c] = y_prev + (f_prev - 0.5) / (f_prev - f) * (y_b - y_prev);
+        break;
+      }
+      y_prev = y_b;
+      f_prev = f;
+      out.profile[c] = y_b;  // tagged to the top of the column
+    }
+    if (static_cast<int>(c) >= c_lo && static_cast<int>(c) <= c_hi)
+      out.peak_height = std::max(out.peak_height, out.profile[c]);
   }
   if (n > 0.0) {
     out.fraction_above = above / n;

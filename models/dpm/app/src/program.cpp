@@ -887,6 +887,7 @@ Json simulate(const Scene& scene, const SimulationIo& io) {
     const LayerDrift ld = layer_drift(model.dem().particles(), 1, obs.interface_height, obs.drift_reference,
                                       0.0, setup.gas.width, obs.drift_columns);
     o["drift"]["profile"] = ld.profile;
+    o["drift"]["profile_top"] = ld.profile_top;
   }
   if (model.has_gas() && model.time() > 0.0) o["wall_s_per_simulated_s"] = wall / model.time();
   return o;

@@ -110,15 +110,19 @@ class BubbleTracker {
 /// Drift of a tagged layer (thesis 3.6.2: an under-layer of coloured particles, otherwise identical,
 /// whose interface with the upper layer is deformed by a rising bubble).
 struct LayerDrift {
-  double fraction_above = 0.0;     ///< [-] tagged particles above the initial interface height
-  double mean_displacement = 0.0;  ///< [m] mean height of tagged particles minus its initial value
-  double peak_height = 0.0;        ///< [m] highest tagged particle in the central column band
-  std::vector<double> profile;     ///< [m] per x-column: highest tagged particle (interface profile)
+  double fraction_above = 0.0;      ///< [-] tagged particles above the initial interface height
+  double mean_displacement = 0.0;   ///< [m] mean height of tagged particles minus its initial value
+  double peak_height = 0.0;         ///< [m] interface height in the central column band (highest)
+  std::vector<double> profile;      ///< [m] per x-column: interface height (tagged fraction 1/2)
+  std::vector<double> profile_top;  ///< [m] per x-column: top of the highest tagged particle
 };
 
 /// The drift of the particles with `tag` that started below `interface_height` with mean height
 /// `initial_mean` [m]; `columns` x-columns over [x0, x0 + width]; the central band is the middle
-/// column (or two).
+/// column (or two). The interface of a column is where the tagged fraction of its particles,
+/// counted in height bins of two largest diameters, first falls below 1/2 going up from the
+/// distributor (linear between bin centres; empty bins are skipped), so that particles tossed into a
+/// bubble or the freeboard do not move it; `profile_top` keeps the highest tagged particle.
 LayerDrift layer_drift(const Particles& p, int tag, double interface_height, double initial_mean, double x0,
                        double width, int columns);
 
