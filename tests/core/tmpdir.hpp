@@ -1,5 +1,5 @@
 #pragma once
-// A fresh, empty temporary directory per test, removed afterwards.
+// A fresh, empty temporary directory per test, removed afterwards (shared by the test directories).
 #include <unistd.h>
 
 #include <filesystem>
@@ -16,7 +16,7 @@ class TempDir {
   TempDir() {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
     path_ = std::filesystem::temp_directory_path() /
-            ("mlfb-core-" + std::to_string(::getpid()) + "-" + info->test_suite_name() + "-" + info->name());
+            ("mlfb-test-" + std::to_string(::getpid()) + "-" + info->test_suite_name() + "-" + info->name());
     std::filesystem::remove_all(path_);
     std::filesystem::create_directories(path_);
   }

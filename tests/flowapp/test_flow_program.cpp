@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "../core/tmpdir.hpp"
 #include "mlfb/core/checkpoint.hpp"
 
 namespace fs = std::filesystem;
@@ -44,19 +45,13 @@ std::string read(const fs::path& f) {
 
 class FlowProgram : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("mlfb-flowapp-" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
   fs::path scene(const std::string& text) {
-    fs::path f = dir_ / "scene.toml";
-    std::ofstream(f) << text;
+    const fs::path f = dir_ / "scene.toml";
+    mlfb::test::write_file(f, text);
     return f;
   }
-  fs::path dir_;
+  mlfb::test::TempDir tmp_;
+  const fs::path dir_ = tmp_.path();
 };
 
 const char* kSmallCavity = R"(

@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "../core/tmpdir.hpp"
 #include "mlfb/core/error.hpp"
 #include "mlfb/core/h5.hpp"
 #include "mlfb/hcs/program.hpp"
@@ -85,19 +86,13 @@ double coeff_a(double e, double phi, double d) {
 
 class HcsProgram : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("mlfb-hcsapp-" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
   fs::path scene(const std::string& text) {
     const fs::path f = dir_ / "scene.toml";
-    std::ofstream(f) << text;
+    mlfb::test::write_file(f, text);
     return f;
   }
-  fs::path dir_;
+  mlfb::test::TempDir tmp_;
+  const fs::path dir_ = tmp_.path();
 };
 
 TEST_F(HcsProgram, UnknownKeyIsOneLineErrorWithPosition) {
