@@ -120,6 +120,60 @@ TEST(DpmObservables, DiscOfHighPorosityGivesItsDiameterCentroidAndRiseVelocity) 
   EXPECT_NEAR(e[0].diameter, 2.0 * std::sqrt(0.02 * 0.04), 0.01 * 2.0 * std::sqrt(0.02 * 0.04));
 }
 
+TEST(DpmObservables, RiseVelocityFitOverAWindowAveragesTheCentroidJumpsOfWholeCells) {
+  // A disc of R = 3 cm rising at 0.7 m/s through 1 cm cells (the 15 cm bubble bed's gas grid), sampled
+  // every 1 ms: the centroid of the cells inside the disc jumps when a row joins or leaves it.
+  const PlaneGrid g = grid(15, 45, 0.01, 0.01, 0.015);
+  const double R = 0.03, v = 0.7, dt = 1e-3, W = 0.02;
+  mlfb::dpm::BubbleTracker fit(0.05, W), pair(0.05, 0.0);
+  std::vector<double> t_s, err;  // sample times, centroid error y_c - y_true
+  double sq_fit = 0.0, sq_pair = 0.0;
+  int n_checked = 0;
+  for (int k = 0; k <= 80; ++k) {
+    const double t = k * dt, y = 0.1 + v * t;
+    auto b1 = mlfb::dpm::find_bubbles(disc_field(g, 0.075, y, R), g, 0.8);
+    auto b2 = b1;
+    ASSERT_EQ(b1.size(), 1u);
+    fit.update(b1, t);
+    pair.update(b2, t);
+    t_s.push_back(t);
+    err.push_back(b1[0].y - y);
+    if (t < W * (1.0 - 1e-9)) continue;
+    // Least-squares slope error = sum (t_i - tbar) e_i / sum (t_i - tbar)^2 over the window's samples:
+    // bounded by max|e| sum|t_i - tbar| / sum (t_i - tbar)^2, with max|e| measured here.
+    const std::size_t first = t_s.size() - 21;
+    double tbar = 0.0, e_max = 0.0;
+    for (std::size_t i = first; i < t_s.size(); ++i) tbar += t_s[i] / 21.0;
+    double s_abs = 0.0, s_sq = 0.0;
+    for (std::size_t i = first; i < t_s.size(); ++i) {
+      s_abs += std::abs(t_s[i] - tbar);
+      s_sq += (t_s[i] - tbar) * (t_s[i] - tbar);
+      e_max = std::max(e_max, std::abs(err[i]));
+    }
+    EXPECT_LE(std::abs(b1[0].rise_velocity - v), e_max * s_abs / s_sq + 1e-9) << "t = " << t;
+    sq_fit += (b1[0].rise_velocity - v) * (b1[0].rise_velocity - v);
+    sq_pair += (b2[0].rise_velocity - v) * (b2[0].rise_velocity - v);
+    ++n_checked;
+  }
+  const double rms_fit = std::sqrt(sq_fit / n_checked), rms_pair = std::sqrt(sq_pair / n_checked);
+  // The two-point difference is dominated by the jumps (one row of ~6 cells of 28 moves the centroid by
+  // about 2 mm in 1 ms: errors of order 1 m/s); the 21-sample fit reduces them by sqrt(12/21) dt / W
+  // = 0.04 for independent errors, less for these correlated ones: at least a factor 5 asked here.
+  EXPECT_LT(rms_fit, 0.2 * rms_pair) << "fit " << rms_fit << " m/s, two-point " << rms_pair << " m/s";
+  EXPECT_GT(rms_pair, 0.3);  // the case does exercise the jumps
+
+  // Restart: state + history continue the same fit bitwise.
+  mlfb::dpm::BubbleTracker restored(0.05, W);
+  restored.set_state(fit.state());
+  restored.set_history(fit.history());
+  auto a = mlfb::dpm::find_bubbles(disc_field(g, 0.075, 0.1 + v * 0.081, R), g, 0.8);
+  auto b = a;
+  fit.update(a, 0.081);
+  restored.update(b, 0.081);
+  EXPECT_EQ(a[0].rise_velocity, b[0].rise_velocity);
+  EXPECT_EQ(a[0].track, b[0].track);
+}
+
 TEST(DpmObservables, FreeboardAndTooSmallRegionsAreNotBubbles) {
   const PlaneGrid g = grid(20, 40, 0.01, 0.01, 0.015);
   std::vector<double> eps(g.cells(), 0.4);

@@ -233,14 +233,54 @@ void BubbleTracker::update(std::vector<Bubble>& bubbles, double time) {
     if (best >= 0 && dt > 0.0) {
       used[static_cast<std::size_t>(best)] = true;
       b.track = prev_[static_cast<std::size_t>(best)].track;
-      b.rise_velocity = (b.y - prev_[static_cast<std::size_t>(best)].y) / dt;
     } else {
       b.track = next_track_++;
-      b.rise_velocity = 0.0;
     }
+  }
+  // Keep the samples of the tracks still alive that lie within the window, and each track's latest
+  // sample (so that a window shorter than the output interval gives the two-point difference).
+  const double t_start = time - window_ * (1.0 + 1e-9);
+  std::vector<Sample> kept;
+  for (std::size_t k = 0; k < history_.size(); ++k) {
+    const Sample& h = history_[k];
+    const bool alive =
+        std::any_of(bubbles.begin(), bubbles.end(), [&](const Bubble& b) { return b.track == h.track; });
+    if (!alive) continue;
+    const bool latest = std::none_of(history_.begin() + static_cast<std::ptrdiff_t>(k) + 1, history_.end(),
+                                     [&](const Sample& o) { return o.track == h.track; });
+    if (h.t >= t_start || latest) kept.push_back(h);
+  }
+  history_ = std::move(kept);
+  for (Bubble& b : bubbles) {
+    history_.push_back({b.track, time, b.y});
+    // Least-squares slope of y(t) over this track's samples (times relative to now for conditioning).
+    double n = 0.0, st = 0.0, sy = 0.0, stt = 0.0, sty = 0.0;
+    for (const Sample& h : history_) {
+      if (h.track != b.track) continue;
+      const double t = h.t - time;
+      n += 1.0;
+      st += t;
+      sy += h.y;
+      stt += t * t;
+      sty += t * h.y;
+    }
+    const double det = n * stt - st * st;
+    b.rise_velocity = n >= 2.0 && det > 0.0 ? (n * sty - st * sy) / det : 0.0;
   }
   prev_ = bubbles;
   t_prev_ = time;
+}
+
+std::vector<double> BubbleTracker::history() const {
+  std::vector<double> h;
+  for (const Sample& s : history_) h.insert(h.end(), {static_cast<double>(s.track), s.t, s.y});
+  return h;
+}
+
+void BubbleTracker::set_history(const std::vector<double>& h) {
+  history_.clear();
+  for (std::size_t k = 0; k + 3 <= h.size(); k += 3)
+    history_.push_back({static_cast<int>(h[k]), h[k + 1], h[k + 2]});
 }
 
 std::vector<double> BubbleTracker::state() const {
@@ -261,6 +301,10 @@ void BubbleTracker::set_state(const std::vector<double>& s) {
     b.track = static_cast<int>(s[k + 2]);
     prev_.push_back(b);
   }
+  // Without set_history() (a state saved before the fit window existed) the fit starts from the
+  // previous positions: the next velocity is the two-point difference, as it was then.
+  history_.clear();
+  for (const Bubble& b : prev_) history_.push_back({b.track, t_prev_, b.y});
 }
 
 LayerDrift layer_drift(const Particles& p, int tag, double interface_height, double initial_mean, double x0,

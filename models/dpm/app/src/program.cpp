@@ -582,7 +582,7 @@ Json simulate(const Scene& scene, const SimulationIo& io) {
   obs.grid.depth = setup.gas.depth;
   obs.threshold = scene.real("output.bubble_threshold");
   obs.min_cells = static_cast<int>(scene.integer("output.bubble_min_cells"));
-  obs.tracker = BubbleTracker(0.5 * setup.gas.height);
+  obs.tracker = BubbleTracker(0.5 * setup.gas.height, scene.real("output.bubble_window"));
   obs.interface_height = setup.tag_below;
   obs.drift_columns = obs.grid.nx;
   for (const auto& sp : setup.species) obs.species_names.push_back(sp.name);
@@ -615,6 +615,7 @@ Json simulate(const Scene& scene, const SimulationIo& io) {
     stage_started = cp.integer("dpm.stage_started") != 0;
     obs.drift_reference = cp.real("dpm.drift_reference");
     obs.tracker.set_state(cp.reals("dpm.tracker"));
+    if (cp.has("dpm.tracker_history")) obs.tracker.set_history(cp.reals("dpm.tracker_history"));
     const std::vector<double>& flat = cp.reals("dpm.series");
     for (std::size_t k = 0; k + cols.size() <= flat.size(); k += cols.size())
       rows.emplace_back(flat.begin() + static_cast<std::ptrdiff_t>(k),
@@ -631,6 +632,7 @@ Json simulate(const Scene& scene, const SimulationIo& io) {
     cp.put_int("dpm.stage_started", stage_started ? 1 : 0);
     cp.put_real("dpm.drift_reference", obs.drift_reference);
     cp.put("dpm.tracker", obs.tracker.state());
+    cp.put("dpm.tracker_history", obs.tracker.history());
     std::vector<double> flat;
     for (const auto& r : rows) flat.insert(flat.end(), r.begin(), r.end());
     cp.put("dpm.series", std::move(flat));

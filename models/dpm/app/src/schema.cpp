@@ -107,6 +107,9 @@ Schema dpm_schema() {
       .integer("output.checkpoint_interval", 0, 0, 100000000, "outer steps between checkpoints (0: end only)")
       .real("output.bubble_threshold", "1", 0.8, 0.0, 1.0, "porosity above which a cell belongs to a bubble")
       .integer("output.bubble_min_cells", 2, 1, 1000000, "smallest bubble in cells")
+      .real("output.bubble_window", "s", 0.02, 0.0, 10.0,
+            "bubble rise velocity: least-squares slope of the centroid height over this span (0: two "
+            "successive outputs)")
       .real("output.umf_departure", "1", 5e-4, 1e-8, 1.0,
             "u_mf height criterion: relative departure of the mean height (thesis 5.2: 0.05%)")
       .integers("output.cells", std::vector<std::int64_t>{0, 0}, 0, 4096, 2, 2,

@@ -89,22 +89,39 @@ std::vector<Bubble> find_bubbles(const std::vector<double>& eps, const PlaneGrid
                                  int min_cells = 2);
 
 /// Tracks bubbles between outputs by nearest centroid (within max_distance), giving rise velocities.
+/// The rise velocity is the least-squares slope of the centroid height over the track's samples of the
+/// last `window` seconds (at least the previous one): the centroid of a region of whole cells jumps
+/// when a cell joins or leaves it, so a two-point difference over one output interval is noise of
+/// order dy / (n_cells dt); the slope over N samples spanning W reduces it by about sqrt(12 / N) dt / W
+/// and refers to the middle of the window (a lag of W / 2).
 class BubbleTracker {
  public:
-  /// `max_distance` [m]: the largest centroid displacement between two outputs of one bubble.
-  explicit BubbleTracker(double max_distance) : max_distance_(max_distance) {}
+  /// `max_distance` [m]: the largest centroid displacement between two outputs of one bubble;
+  /// `window` [s]: span of the rise-velocity fit (0: the last two samples).
+  explicit BubbleTracker(double max_distance, double window = 0.0)
+      : max_distance_(max_distance), window_(window) {}
   /// Matches `bubbles` at `time` to the previous set; sets track and rise_velocity.
   void update(std::vector<Bubble>& bubbles, double time);
   /// State for restart: previous time, next track id and the previous bubbles (x, y, track).
   std::vector<double> state() const;
-  /// Restores state().
+  /// Restores state() (the fit history restarts from the previous positions; see set_history()).
   void set_state(const std::vector<double>& s);
+  /// The samples of the rise-velocity fit for restart: (track, t, y) per sample.
+  std::vector<double> history() const;
+  /// Restores history(); call after set_state().
+  void set_history(const std::vector<double>& h);
 
  private:
+  struct Sample {
+    int track;
+    double t, y;
+  };
   double max_distance_;
+  double window_;
   double t_prev_ = 0.0;
   int next_track_ = 0;
   std::vector<Bubble> prev_;
+  std::vector<Sample> history_;  // samples of the current tracks within the window, in time order
 };
 
 /// Drift of a tagged layer (thesis 3.6.2: an under-layer of coloured particles, otherwise identical,
