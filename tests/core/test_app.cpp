@@ -1,5 +1,7 @@
 // The model-program front end: exit codes, nothing created for bad input, the run directory files and
-// their hashes, NumericalError handling, schema output.
+// their hashes, NumericalError handling, stop on SIGTERM with a checkpoint, schema output.
+#include <csignal>
+
 #include <gtest/gtest.h>
 
 #include "mlfb/core/app.hpp"
@@ -145,6 +147,46 @@ TEST(App, NumericalErrorExitsThreeAfterSaving) {
   // The series writer was closed while unwinding: the 10 completed steps are on disk.
   std::string csv = read_file(tmp / "run/series.csv");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 11);
+}
+
+TEST(App, SignalStopsTheRunWithACheckpointAndExits128PlusSignal) {
+  TempDir tmp;
+  write_file(tmp / "walk.toml", "[walk]\nsteps = 50\n[control]\nsignal_at = 10\n");
+  testing::internal::CaptureStderr();
+  int rc = run_cli({"run", (tmp / "walk.toml").string(), "--out", (tmp / "run").string()});
+  std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_EQ(rc, 128 + SIGTERM);
+  EXPECT_NE(err.find("stopped by signal 15 (SIGTERM); continue with --restart"), std::string::npos) << err;
+  Json j = Json::parse(read_file(tmp / "run/summary.json"));
+  EXPECT_EQ(j["status"], "interrupted");
+  EXPECT_EQ(j["exit_code"], 128 + SIGTERM);
+  // The step that raised the signal completed (11 rows), the next one saw the flag and saved.
+  EXPECT_EQ(j["observables"]["interrupted_at"], 11);
+  ASSERT_TRUE(fs::exists(tmp / "run/checkpoint.h5"));
+  EXPECT_EQ(Checkpoint::load(tmp / "run/checkpoint.h5").integer("walk.step"), 11);
+  // The handlers are restored after the run: SIGTERM has its default action again.
+  struct sigaction now = {};
+  sigaction(SIGTERM, nullptr, &now);
+  EXPECT_EQ(now.sa_handler, SIG_DFL);
+  // The restart runs to the end.
+  write_file(tmp / "walk2.toml", "[walk]\nsteps = 50\n");
+  EXPECT_EQ(run_cli({"run", (tmp / "walk2.toml").string(), "--out", (tmp / "rest").string(), "--restart",
+                     (tmp / "run/checkpoint.h5").string()}),
+            0);
+  EXPECT_EQ(Json::parse(read_file(tmp / "rest/summary.json"))["observables"]["steps"], 50);
+}
+
+TEST(App, SecondSignalTerminatesAsUsual) {
+  // The handler is one-shot: a run that does not poll can still be stopped with a second signal.
+  EXPECT_EXIT(
+      {
+        InterruptGuard guard;
+        std::raise(SIGTERM);
+        if (interrupt_signal() != SIGTERM) std::exit(1);
+        std::raise(SIGTERM);
+        std::exit(0);
+      },
+      testing::KilledBySignal(SIGTERM), "");
 }
 
 TEST(App, SchemaVersionAndHelp) {

@@ -2,12 +2,15 @@
 // A small deterministic model for the front-end and restart tests: N particles doing a damped random
 // walk (Euler-Maruyama for the Ornstein-Uhlenbeck velocity dv = -gamma v dt + sqrt(2 D) dW, with
 // Box-Muller normals built from raw 64-bit draws so that no distribution object holds hidden state).
-// It can stop early with a checkpoint (stop_at) and can fail with a NumericalError (fail_at).
+// It can stop early with a checkpoint (stop_at), fail with a NumericalError (fail_at) and send itself
+// SIGTERM (signal_at; it stops at the next step with a checkpoint when interrupt_signal() is set).
 #include <cmath>
+#include <csignal>
 #include <numbers>
 
 #include "mlfb/core/app.hpp"
 #include "mlfb/core/error.hpp"
+#include "mlfb/core/interrupt.hpp"
 #include "mlfb/core/series.hpp"
 
 namespace mlfb::test {
@@ -32,7 +35,9 @@ inline ModelProgram walk_program() {
       .real("walk.gamma", "1/s", 2.0, 0.0, 1e6, "velocity damping rate")
       .real("walk.diffusivity", "m2/s3", 0.5, 0.0, 1e6, "velocity diffusivity")
       .integer("control.stop_at", -1, -1, 10000000, "stop with a checkpoint before this step (-1: never)")
-      .integer("control.fail_at", -1, -1, 10000000, "throw a NumericalError at this step (-1: never)");
+      .integer("control.fail_at", -1, -1, 10000000, "throw a NumericalError at this step (-1: never)")
+      .integer("control.signal_at", -1, -1, 10000000, "raise SIGTERM at this step (-1: never)");
+  p.stops_on_signal = true;
   p.run = [](RunContext& ctx) -> Json {
     const Scene& s = ctx.scene();
     const auto n = static_cast<std::size_t>(s.integer("walk.particles"));
@@ -69,6 +74,11 @@ inline ModelProgram walk_program() {
         save();
         return Json{{"stopped_at", step}};
       }
+      if (interrupt_signal() != 0) {
+        save();
+        return Json{{"interrupted_at", step}};
+      }
+      if (step == s.integer("control.signal_at")) std::raise(SIGTERM);
       if (step == s.integer("control.fail_at"))
         throw NumericalError(fmt::format("walk: blow-up at step {}", step));
       double sum = 0.0;

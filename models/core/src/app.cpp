@@ -1,6 +1,7 @@
 #include "mlfb/core/app.hpp"
 
 #include <chrono>
+#include <csignal>
 #include <iostream>
 #include <limits>
 #include <optional>
@@ -9,6 +10,7 @@
 
 #include "mlfb/core/error.hpp"
 #include "mlfb/core/hash.hpp"
+#include "mlfb/core/interrupt.hpp"
 #include "mlfb/version.hpp"
 
 namespace fs = std::filesystem;
@@ -87,8 +89,19 @@ int run_model(const ModelProgram& prog, const RunOptions& opt) {
       summary.data_file_sha256[opt.restart.string()] = sha256_file(opt.restart);
     }
     RunContext ctx(*scene, *dir, log, rng, restart ? &*restart : nullptr, opt.progress);
+    std::optional<InterruptGuard> interrupt;
+    if (prog.stops_on_signal) interrupt.emplace();
     try {
       summary.observables = prog.run(ctx);
+      if (const int sig = interrupt_signal(); sig != 0 && interrupt) {
+        rc = 128 + sig;
+        summary.exit_code = rc;
+        summary.status = "interrupted";
+        summary.error =
+            fmt::format("stopped by signal {} ({}); continue with --restart {}", sig,
+                        sig == SIGINT ? "SIGINT" : "SIGTERM", dir->file("checkpoint.h5").string());
+        log.warn("{}", summary.error);
+      }
     } catch (...) {
       for (const auto& [path, sha] : ctx.input_files()) summary.data_file_sha256[path] = sha;
       throw;
@@ -120,7 +133,10 @@ int run_model_program(int argc, char** argv, const ModelProgram& prog) {
   CLI::App app{prog.description, prog.name};
   app.set_version_flag("--version", std::string(kCodeVersion));
   app.require_subcommand(1);
-  app.footer("Exit status: 0 success, 2 bad input, 3 numerical instability, 4 internal error.");
+  app.footer(prog.stops_on_signal
+                 ? "Exit status: 0 success, 2 bad input, 3 numerical instability, 4 internal error, 130/143 "
+                   "stopped by SIGINT/SIGTERM (outputs and checkpoint written; continue with --restart)."
+                 : "Exit status: 0 success, 2 bad input, 3 numerical instability, 4 internal error.");
 
   RunOptions opt;
   std::string scene_file, out, restart, level = "info";

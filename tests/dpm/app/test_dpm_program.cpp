@@ -1,11 +1,17 @@
 // mlfb-dpm end to end on tiny scenes: run-directory contents and summary keys, bitwise restart,
 // clear errors for bad input (overlapping particles, a DEM step above the contact limit, a jet wider
-// than the bed, an unknown drag law) and a checkpoint when a run goes unstable.
+// than the bed, an unknown drag law), a checkpoint when a run goes unstable, and SIGTERM.
+#include <signal.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <csignal>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -109,6 +115,43 @@ TEST(DpmProgram, TinySceneWritesTheRunDirectoryAndSummary) {
   int rows = 0;
   while (std::getline(csv, line)) rows += line.empty() ? 0 : 1;
   EXPECT_EQ(rows, 60);
+}
+
+TEST(DpmProgram, SigtermStopsWithOutputsAndACheckpoint) {
+  // A ramp of 100 s simulated (hours here) can only end early: by the signal, sent by a second thread
+  // 0.3 s after the run directory got its scene.toml (run_model catches SIGTERM from just after that
+  // until the run returns). A no-op handler of the test's own covers a signal that came too early:
+  // the run would then not stop and the test fail by its timeout instead of killing the test binary.
+  const fs::path d = fresh_dir("sigterm");
+  std::string text = kTiny;
+  const std::string ramp = "u_to = 1.0\nduration = 0.03";
+  text.replace(text.find(ramp), ramp.size(), "u_to = 1.0\nduration = 100.0");
+  struct sigaction noop = {}, before = {};
+  noop.sa_handler = [](int) {};
+  sigemptyset(&noop.sa_mask);
+  sigaction(SIGTERM, &noop, &before);
+  std::thread sender([&] {
+    for (int k = 0; k < 60000 && !fs::exists(d / "scene.toml"); ++k)
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    kill(getpid(), SIGTERM);
+  });
+  const int rc = run(d, {"output.plots=false"}, {}, text);
+  sender.join();
+  sigaction(SIGTERM, &before, nullptr);
+  EXPECT_EQ(rc, 128 + SIGTERM);
+  const mlfb::Json s = summary(d);
+  EXPECT_EQ(s["status"], "interrupted");
+  EXPECT_FALSE(s["observables"]["completed"].get<bool>());
+  const double t = s["observables"]["time"].get<double>();
+  EXPECT_GT(t, 0.0);
+  EXPECT_LT(t, 100.0);
+  for (const char* f : {"series.csv", "series.h5", "fields.h5", "snapshots.h5", "checkpoint.h5"})
+    EXPECT_TRUE(fs::exists(d / f)) << f;
+  // The checkpoint is the state at the stop: a restart continues from there.
+  const fs::path r = fresh_dir("sigterm_restart");
+  ASSERT_EQ(run(r, {"output.plots=false", "output.stop_after=5"}, d / "checkpoint.h5", text), 0);
+  EXPECT_NEAR(summary(r)["observables"]["time"].get<double>(), t + 5e-4, 1e-9);
 }
 
 TEST(DpmProgram, RestartContinuesBitwise) {

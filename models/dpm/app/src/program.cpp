@@ -17,6 +17,7 @@
 #include "mlfb/closures/drag.hpp"
 #include "mlfb/core/error.hpp"
 #include "mlfb/core/fields.hpp"
+#include "mlfb/core/interrupt.hpp"
 #include "mlfb/core/series.hpp"
 #include "mlfb/dpm/coupled.hpp"
 #include "mlfb/dpm/dem.hpp"
@@ -752,6 +753,14 @@ Json simulate(const Scene& scene, const SimulationIo& io) {
       stopped_early = true;
       break;
     }
+    if (const int sig = interrupt_signal(); sig != 0 && !finished) {
+      if (io.ctx)
+        io.ctx->log().warn("signal {} at t = {} s (stage {} '{}'): writing outputs and a checkpoint", sig,
+                           model.time(), stage + 1,
+                           stage < setup.stages.size() ? setup.stages[stage].name : "end");
+      stopped_early = true;
+      break;
+    }
     if (max_wall > 0.0 && wall > max_wall && !finished) {
       if (io.time_limit_s > 0.0)
         throw TimeLimitError(fmt::format("time limit {} s reached at t = {} s", max_wall, model.time()));
@@ -896,9 +905,11 @@ Json simulate(const Scene& scene, const SimulationIo& io) {
 }
 
 ModelProgram dpm_program() {
-  return ModelProgram{
-      "mlfb-dpm", "soft-sphere discrete particle model with volume-averaged gas (CFD-DEM, thesis ch. 3)",
-      dpm_schema(), [](RunContext& ctx) { return simulate(ctx.scene(), SimulationIo{&ctx}); }};
+  ModelProgram p{"mlfb-dpm",
+                 "soft-sphere discrete particle model with volume-averaged gas (CFD-DEM, thesis ch. 3)",
+                 dpm_schema(), [](RunContext& ctx) { return simulate(ctx.scene(), SimulationIo{&ctx}); }};
+  p.stops_on_signal = true;  // simulate() polls interrupt_signal() after every outer step
+  return p;
 }
 
 }  // namespace mlfb::dpm

@@ -10,7 +10,8 @@
 /// `run` loads and validates the scene (a bad scene is one line on stderr, exit 2, and no run directory
 /// is created or touched), creates the run directory, writes scene.toml (resolved) and log.txt, calls
 /// the model, and writes summary.json. Exit codes: 0 ok, 2 bad input, 3 numerical instability (after the
-/// model saved what it could), 4 internal error.
+/// model saved what it could), 4 internal error, 128 + N stopped by signal N (SIGINT, SIGTERM) after the
+/// model saved its outputs and a checkpoint (programs with ModelProgram::stops_on_signal).
 #include <filesystem>
 #include <functional>
 #include <optional>
@@ -69,6 +70,11 @@ struct ModelProgram {
   std::function<Json(RunContext&)> run;  ///< the model
   /// Scene key holding the RNG seed; added to the schema (int, default 1) if the model did not declare it.
   std::string seed_key = "seed";
+  /// The run function polls interrupt_signal() and returns early with its outputs and a checkpoint:
+  /// run_model then catches SIGINT/SIGTERM during the run (mlfb/core/interrupt.hpp), records status
+  /// "interrupted" and returns 128 + the signal number. Programs that do not poll leave it false, so
+  /// that a signal stops them at once as usual.
+  bool stops_on_signal = false;
 };
 
 /// Options of one run (what the `run` subcommand parses).
