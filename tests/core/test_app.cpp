@@ -28,12 +28,23 @@ int run_cli(const std::vector<std::string>& args) {
   return run_model_program(static_cast<int>(argv.size()), argv.data(), test::walk_program());
 }
 
+/// `run SCENE --out OUT [extra ...]` with stderr captured: the exit status and what was printed.
+struct Captured {
+  int rc;
+  std::string err;
+};
+Captured run_scene(const fs::path& scene, const fs::path& out, const std::vector<std::string>& extra = {}) {
+  std::vector<std::string> args{"run", scene.string(), "--out", out.string()};
+  args.insert(args.end(), extra.begin(), extra.end());
+  testing::internal::CaptureStderr();
+  const int rc = run_cli(args);
+  return {rc, testing::internal::GetCapturedStderr()};
+}
+
 TEST(App, BadSceneExitsTwoAndCreatesNothing) {
   TempDir tmp;
   write_file(tmp / "bad.toml", "[walk]\nparticles = 16\nstepz = 10\n");
-  testing::internal::CaptureStderr();
-  int rc = run_cli({"run", (tmp / "bad.toml").string(), "--out", (tmp / "run").string()});
-  std::string err = testing::internal::GetCapturedStderr();
+  auto [rc, err] = run_scene(tmp / "bad.toml", tmp / "run");
   EXPECT_EQ(rc, 2);
   EXPECT_FALSE(fs::exists(tmp / "run"));
   EXPECT_EQ(err,
@@ -80,10 +91,9 @@ TEST(App, RefusedRunDirectoryIsLeftAlone) {
 TEST(App, RunWritesSceneLogSummaryWithHashes) {
   TempDir tmp;
   write_file(tmp / "walk.toml", "seed = 5\n[walk]\nsteps = 20\n");
-  testing::internal::CaptureStderr();
-  int rc = run_cli({"run", (tmp / "walk.toml").string(), "--out", (tmp / "run").string(), "--set",
-                    "walk.particles=8", "--log-level", "debug", "--progress-interval", "100"});
-  std::string err = testing::internal::GetCapturedStderr();
+  const auto [rc, err] =
+      run_scene(tmp / "walk.toml", tmp / "run",
+                {"--set", "walk.particles=8", "--log-level", "debug", "--progress-interval", "100"});
   ASSERT_EQ(rc, 0) << err;
   for (const char* f : {"scene.toml", "log.txt", "summary.json", "series.csv", "series.h5", "checkpoint.h5"})
     EXPECT_TRUE(fs::exists(tmp / "run" / f)) << f;
@@ -135,9 +145,7 @@ TEST(App, SceneTextInsteadOfFile) {
 TEST(App, NumericalErrorExitsThreeAfterSaving) {
   TempDir tmp;
   write_file(tmp / "walk.toml", "[walk]\nsteps = 50\n[control]\nfail_at = 10\n");
-  testing::internal::CaptureStderr();
-  int rc = run_cli({"run", (tmp / "walk.toml").string(), "--out", (tmp / "run").string()});
-  std::string err = testing::internal::GetCapturedStderr();
+  const auto [rc, err] = run_scene(tmp / "walk.toml", tmp / "run");
   EXPECT_EQ(rc, 3);
   EXPECT_NE(err.find("error: walk: blow-up at step 10"), std::string::npos) << err;
   Json j = Json::parse(read_file(tmp / "run/summary.json"));
@@ -152,9 +160,7 @@ TEST(App, NumericalErrorExitsThreeAfterSaving) {
 TEST(App, SignalStopsTheRunWithACheckpointAndExits128PlusSignal) {
   TempDir tmp;
   write_file(tmp / "walk.toml", "[walk]\nsteps = 50\n[control]\nsignal_at = 10\n");
-  testing::internal::CaptureStderr();
-  int rc = run_cli({"run", (tmp / "walk.toml").string(), "--out", (tmp / "run").string()});
-  std::string err = testing::internal::GetCapturedStderr();
+  const auto [rc, err] = run_scene(tmp / "walk.toml", tmp / "run");
   EXPECT_EQ(rc, 128 + SIGTERM);
   EXPECT_NE(err.find("stopped by signal 15 (SIGTERM); continue with --restart"), std::string::npos) << err;
   Json j = Json::parse(read_file(tmp / "run/summary.json"));
