@@ -154,6 +154,22 @@ TEST(DpmProgram, SigtermStopsWithOutputsAndACheckpoint) {
   EXPECT_NEAR(summary(r)["observables"]["time"].get<double>(), t + 5e-4, 1e-9);
 }
 
+TEST(DpmProgram, ShippedScenesValidateAgainstTheSchema) {
+  // Every scene under experiments/*/scenes loads with the current schema (keys, types, ranges), so a
+  // schema change cannot leave a shipped scene behind unnoticed.
+  const mlfb::Schema schema = mlfb::program_schema(mlfb::dpm::dpm_program());
+  int n = 0;
+  for (const auto& exp : fs::directory_iterator(fs::path(MLFB_SOURCE_DIR) / "experiments")) {
+    if (!fs::is_directory(exp.path() / "scenes")) continue;
+    for (const auto& f : fs::directory_iterator(exp.path() / "scenes")) {
+      if (f.path().extension() != ".toml") continue;
+      EXPECT_NO_THROW(mlfb::Scene::load(schema, f.path())) << f.path();
+      ++n;
+    }
+  }
+  EXPECT_GE(n, 18);  // 8 u_mf, 8 single-bubble (15/30 cm x 2 drags x full/reduced), 2 segregation
+}
+
 TEST(DpmProgram, RestartContinuesBitwise) {
   const fs::path full = fresh_dir("full"), part = fresh_dir("part"), rest = fresh_dir("rest");
   ASSERT_EQ(run(full, {"output.plots=false"}), 0);
