@@ -4,11 +4,13 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <cctype>
 #include <chrono>
 #include <csignal>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -156,15 +158,30 @@ TEST(DpmProgram, SigtermStopsWithOutputsAndACheckpoint) {
 
 TEST(DpmProgram, ShippedScenesValidateAgainstTheSchema) {
   // Every scene under experiments/*/scenes loads with the current schema (keys, types, ranges), so a
-  // schema change cannot leave a shipped scene behind unnoticed.
+  // schema change cannot leave a shipped scene behind unnoticed; a species named after its size has it.
   const mlfb::Schema schema = mlfb::program_schema(mlfb::dpm::dpm_program());
   int n = 0;
   for (const auto& exp : fs::directory_iterator(fs::path(MLFB_SOURCE_DIR) / "experiments")) {
     if (!fs::is_directory(exp.path() / "scenes")) continue;
     for (const auto& f : fs::directory_iterator(exp.path() / "scenes")) {
       if (f.path().extension() != ".toml") continue;
-      EXPECT_NO_THROW(mlfb::Scene::load(schema, f.path())) << f.path();
+      std::optional<mlfb::Scene> scene;
+      EXPECT_NO_THROW(scene.emplace(mlfb::Scene::load(schema, f.path()))) << f.path();
       ++n;
+      if (!scene) continue;
+      // A species named after its size ("glass_1.5mm") has that diameter.
+      for (const mlfb::Scene& sp : scene->tables("species")) {
+        const std::string name = sp.text("name");
+        const std::size_t mm = name.rfind("mm");
+        if (mm == std::string::npos) continue;
+        std::size_t start = mm;
+        while (start > 0 &&
+               (std::isdigit(static_cast<unsigned char>(name[start - 1])) || name[start - 1] == '.'))
+          --start;
+        if (start == mm) continue;
+        EXPECT_NEAR(sp.real("diameter"), 1e-3 * std::stod(name.substr(start, mm - start)), 1e-12)
+            << f.path() << ": species " << name;
+      }
     }
   }
   EXPECT_GE(n, 18);  // 8 u_mf, 8 single-bubble (15/30 cm x 2 drags x full/reduced), 2 segregation
