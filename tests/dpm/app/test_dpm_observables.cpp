@@ -291,6 +291,25 @@ TEST(DpmObservables, UmfByThePressurePlateauOfAnErgunCurve) {
   EXPECT_TRUE(std::isnan(mlfb::dpm::umf_at_pressure(mlfb::dpm::UmfPressure{}, W)));
 }
 
+TEST(DpmObservables, UmfFitIgnoresSlugDipsOfTheFluidisedBed) {
+  // The curve above with 10 samples at 1.76-1.94 m/s where an erupting slug drops dp to 0.75 W (below
+  // the 0.8 plateau fraction; seen in a 3 cm bed at 1.58 m/s): they are not fixed bed, and the fit
+  // must still give a, b and u_mf exactly (counted in, they moved u_mf_weight from 0.957 to 1.263 m/s).
+  const double a = 1000.0, b = 500.0, umf = 1.2, W = a * umf + b * umf * umf;
+  std::vector<double> u, dp;
+  for (int k = 1; k <= 200; ++k) {
+    u.push_back(k * 0.01);
+    const bool dip = k >= 176 && k <= 194 && k % 2 == 0;
+    dp.push_back(u.back() < umf ? a * u.back() + b * u.back() * u.back() : (dip ? 0.75 * W : W));
+  }
+  const auto r = mlfb::dpm::umf_pressure_plateau(u, dp);
+  EXPECT_NEAR(r.plateau, W, 1e-9);
+  EXPECT_NEAR(r.a, a, 1e-6);
+  EXPECT_NEAR(r.b, b, 1e-6);
+  EXPECT_NEAR(r.u_mf, umf, 1e-9);
+  EXPECT_NEAR(mlfb::dpm::umf_at_pressure(r, W), umf, 1e-9);
+}
+
 TEST(DpmObservables, LayerDriftCountsTaggedParticlesAboveTheInterface) {
   Particles p;
   for (int k = 0; k < 10; ++k) push(p, 0.005 + 0.01 * k, 0.01, 0.005, 0, 0, 0, 1e-3, 2500.0, 0, 1);

@@ -388,11 +388,14 @@ UmfPressure umf_pressure_plateau(const std::vector<double>& u, const std::vector
   if (top.empty()) return r;
   std::nth_element(top.begin(), top.begin() + static_cast<std::ptrdiff_t>(top.size() / 2), top.end());
   r.plateau = top[top.size() / 2];
-  // Least squares of dp = a u + b u^2 over the fixed-bed samples (normal equations, 2 x 2).
+  // Least squares of dp = a u + b u^2 over the fixed-bed samples (normal equations, 2 x 2): those
+  // before dp first reaches plateau_fraction * plateau. A fluidised bed's dp dips below that too when
+  // slugs erupt; such samples lie far off the fixed-bed curve and are not part of it.
   double s11 = 0.0, s12 = 0.0, s22 = 0.0, r1 = 0.0, r2 = 0.0;
   int n = 0;
   for (std::size_t k = 0; k < u.size(); ++k) {
-    if (!(dp[k] < plateau_fraction * r.plateau) || u[k] <= 0.0) continue;
+    if (!(dp[k] < plateau_fraction * r.plateau)) break;
+    if (u[k] <= 0.0) continue;
     const double x1 = u[k], x2 = u[k] * u[k];
     s11 += x1 * x1;
     s12 += x1 * x2;

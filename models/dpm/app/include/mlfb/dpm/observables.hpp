@@ -159,8 +159,9 @@ struct UmfPressure {
 
 /// u_mf from the bed pressure drop versus superficial velocity (increasing ramp): plateau = median dp
 /// of the samples in the upper quarter of the velocity range; fixed bed = least-squares fit
-/// dp = a u + b u^2 (the form of the Ergun equation) of the samples with dp < plateau_fraction *
-/// plateau; u_mf where the fixed-bed curve reaches the plateau.
+/// dp = a u + b u^2 (the form of the Ergun equation) of the samples before dp first reaches
+/// plateau_fraction * plateau (later dips of a slugging bed are not fixed bed); u_mf where the
+/// fixed-bed curve reaches the plateau.
 UmfPressure umf_pressure_plateau(const std::vector<double>& u, const std::vector<double>& dp,
                                  double plateau_fraction = 0.8);
 
