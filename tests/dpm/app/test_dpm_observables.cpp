@@ -271,13 +271,18 @@ TEST(DpmObservables, UmfByTheHeightCriterionOfAKnownRamp) {
   EXPECT_TRUE(std::isnan(mlfb::dpm::umf_height_criterion(u, std::vector<double>(u.size(), 0.09), 5e-4)));
 }
 
-TEST(DpmObservables, UmfByThePressurePlateauOfAnErgunCurve) {
-  // dp = a u + b u^2 below u_mf = 1.2 m/s, the bed weight W = dp(u_mf) above: the intersection is u_mf.
+namespace {
+
+// A ramp over 0.01-2 m/s: dp = a u + b u^2 below u_mf = 1.2 m/s, the bed weight W = dp(u_mf) above;
+// with `slug_dips`, 10 samples at 1.76-1.94 m/s where an erupting slug drops dp to 0.75 W (below the
+// fit's 0.8 plateau fraction; seen in a 3 cm bed at 1.58 m/s). The fit must give a, b and u_mf exactly.
+void expect_ergun_ramp_fit(bool slug_dips) {
   const double a = 1000.0, b = 500.0, umf = 1.2, W = a * umf + b * umf * umf;
   std::vector<double> u, dp;
   for (int k = 1; k <= 200; ++k) {
     u.push_back(k * 0.01);
-    dp.push_back(u.back() < umf ? a * u.back() + b * u.back() * u.back() : W);
+    const bool dip = slug_dips && k >= 176 && k <= 194 && k % 2 == 0;
+    dp.push_back(u.back() < umf ? a * u.back() + b * u.back() * u.back() : (dip ? 0.75 * W : W));
   }
   const auto r = mlfb::dpm::umf_pressure_plateau(u, dp);
   EXPECT_NEAR(r.plateau, W, 1e-9);
@@ -288,26 +293,18 @@ TEST(DpmObservables, UmfByThePressurePlateauOfAnErgunCurve) {
   EXPECT_NEAR(mlfb::dpm::umf_at_pressure(r, W), umf, 1e-9);
   const double u105 = (-a + std::sqrt(a * a + 4.0 * b * 1.05 * W)) / (2.0 * b);
   EXPECT_NEAR(mlfb::dpm::umf_at_pressure(r, 1.05 * W), u105, 1e-9);
-  EXPECT_TRUE(std::isnan(mlfb::dpm::umf_at_pressure(mlfb::dpm::UmfPressure{}, W)));
+}
+
+}  // namespace
+
+TEST(DpmObservables, UmfByThePressurePlateauOfAnErgunCurve) {
+  expect_ergun_ramp_fit(false);
+  EXPECT_TRUE(std::isnan(mlfb::dpm::umf_at_pressure(mlfb::dpm::UmfPressure{}, 1000.0)));
 }
 
 TEST(DpmObservables, UmfFitIgnoresSlugDipsOfTheFluidisedBed) {
-  // The curve above with 10 samples at 1.76-1.94 m/s where an erupting slug drops dp to 0.75 W (below
-  // the 0.8 plateau fraction; seen in a 3 cm bed at 1.58 m/s): they are not fixed bed, and the fit
-  // must still give a, b and u_mf exactly (counted in, they moved u_mf_weight from 0.957 to 1.263 m/s).
-  const double a = 1000.0, b = 500.0, umf = 1.2, W = a * umf + b * umf * umf;
-  std::vector<double> u, dp;
-  for (int k = 1; k <= 200; ++k) {
-    u.push_back(k * 0.01);
-    const bool dip = k >= 176 && k <= 194 && k % 2 == 0;
-    dp.push_back(u.back() < umf ? a * u.back() + b * u.back() * u.back() : (dip ? 0.75 * W : W));
-  }
-  const auto r = mlfb::dpm::umf_pressure_plateau(u, dp);
-  EXPECT_NEAR(r.plateau, W, 1e-9);
-  EXPECT_NEAR(r.a, a, 1e-6);
-  EXPECT_NEAR(r.b, b, 1e-6);
-  EXPECT_NEAR(r.u_mf, umf, 1e-9);
-  EXPECT_NEAR(mlfb::dpm::umf_at_pressure(r, W), umf, 1e-9);
+  // Counted in, such dips moved a 50/50 mixture's u_mf_weight from 0.957 to 1.263 m/s.
+  expect_ergun_ramp_fit(true);
 }
 
 TEST(DpmObservables, LayerDriftCountsTaggedParticlesAboveTheInterface) {
