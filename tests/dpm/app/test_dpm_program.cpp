@@ -4,13 +4,13 @@
 #include <signal.h>
 #include <unistd.h>
 
-#include <cctype>
 #include <chrono>
 #include <csignal>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <optional>
+#include <regex>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -160,6 +160,7 @@ TEST(DpmProgram, ShippedScenesValidateAgainstTheSchema) {
   // Every scene under experiments/*/scenes loads with the current schema (keys, types, ranges), so a
   // schema change cannot leave a shipped scene behind unnoticed; a species named after its size has it.
   const mlfb::Schema schema = mlfb::program_schema(mlfb::dpm::dpm_program());
+  const std::regex size_mm(R"(([0-9]+(\.[0-9]+)?)mm)");
   int n = 0;
   for (const auto& exp : fs::directory_iterator(fs::path(MLFB_SOURCE_DIR) / "experiments")) {
     if (!fs::is_directory(exp.path() / "scenes")) continue;
@@ -172,14 +173,9 @@ TEST(DpmProgram, ShippedScenesValidateAgainstTheSchema) {
       // A species named after its size ("glass_1.5mm") has that diameter.
       for (const mlfb::Scene& sp : scene->tables("species")) {
         const std::string name = sp.text("name");
-        const std::size_t mm = name.rfind("mm");
-        if (mm == std::string::npos) continue;
-        std::size_t start = mm;
-        while (start > 0 &&
-               (std::isdigit(static_cast<unsigned char>(name[start - 1])) || name[start - 1] == '.'))
-          --start;
-        if (start == mm) continue;
-        EXPECT_NEAR(sp.real("diameter"), 1e-3 * std::stod(name.substr(start, mm - start)), 1e-12)
+        std::smatch m;
+        if (!std::regex_search(name, m, size_mm)) continue;
+        EXPECT_NEAR(sp.real("diameter"), 1e-3 * std::stod(m[1].str()), 1e-12)
             << f.path() << ": species " << name;
       }
     }
